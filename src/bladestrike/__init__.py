@@ -13,7 +13,12 @@ kernel -> results):
     outputs     every output quantity declared once (name, dtype, unit, meaning)
     validation  legal option values and range checks
     atomic      atomic file output
+    scene       campaign scene files (TOML): validation
+    sampling    seeded, block-reproducible random strike parameters
+    campaign    the campaign driver: resumable, atomic Parquet chunks
+    summary     campaign statistics and exceedance probabilities
     paper       reproduction of the reference paper's figures
+    bench       error against run time of the kernel, the mode count and solve_ivp
     cli         the command line
 """
 
@@ -21,7 +26,13 @@ __version__ = "0.1.0"
 
 from .beam import PAPER_BEAM, Beam  # noqa: E402
 from .rotating import RotatingSolution, rotating_solution  # noqa: E402
-from .strike import StrikeResult, response_series, strike, strike_many  # noqa: E402
+from .strike import (  # noqa: E402
+    LinearValidityWarning,
+    StrikeResult,
+    response_series,
+    strike,
+    strike_many,
+)
 
 __all__ = ["Beam", "PAPER_BEAM", "RotatingSolution", "rotating_solution", "StrikeResult",
-           "strike", "strike_many", "response_series", "__version__"]
+           "LinearValidityWarning", "strike", "strike_many", "response_series", "__version__"]

@@ -52,7 +52,7 @@ def compute_rows(scene, seed, start, stop):
     n = stop - start
     cols = {"strike_id": np.arange(start, stop, dtype=np.int64)}
     cols.update({k: p[k] for k in INPUT_COLUMNS[1:]})
-    out = {c: np.empty(n) for c in scene.columns}
+    out = {c: np.empty(n, dtype=COLUMNS[c].dtype) for c in scene.columns}
     if scene.distributions["omega"].is_constant:
         groups = [(p["omega"][0], slice(None))] if n else []
     else:
@@ -61,7 +61,8 @@ def compute_rows(scene, seed, start, stop):
     for omega, idx in groups:
         r = strike_many(_solution(scene, omega), p["location"][idx], p["mass"][idx],
                         p["restitution"][idx], scene.particle_velocity, window=scene.window,
-                        peak_rtol=scene.peak_rtol, peaks=scene.peaks)
+                        peak_rtol=scene.peak_rtol, peaks=scene.peaks,
+                        linear_limit=scene.linear_limit)
         r["time_of_max"] = p["time"][idx] + r.pop("time_of_max_tip")
         r["time_of_max_root_moment"] = p["time"][idx] + r.pop("time_of_max_root")
         for c in scene.columns:
@@ -203,6 +204,10 @@ def _arrow_column(values, arrow_type):
     # second of start-up that a campaign does not need.)
     import pyarrow as pa
 
+    if arrow_type == pa.bool_():
+        # Arrow stores booleans as bits, least significant first.
+        data = np.packbits(np.asarray(values, dtype=bool), bitorder="little")
+        return pa.Array.from_buffers(arrow_type, len(values), [None, pa.py_buffer(data)])
     data = np.ascontiguousarray(values, dtype=arrow_type.to_pandas_dtype())
     return pa.Array.from_buffers(arrow_type, len(data), [None, pa.py_buffer(data)])
 

@@ -1,15 +1,15 @@
 """The ``bladestrike`` command line (DESIGN.md section 4).
 
-Subcommands: ``modes``, ``strike``, ``paper``. Bad input is reported on stderr as
-``bladestrike: error: ...`` naming the parameter and its range, with exit status 2 and
-no traceback; heavy imports (pandas, matplotlib) are made only by the commands that need
-them.
+Subcommands: ``modes``, ``strike``, ``run``, ``summary``, ``paper``, ``bench``. Bad input
+is reported on stderr as ``bladestrike: error: ...`` naming the parameter and its range,
+with exit status 2 and no traceback; heavy imports (pandas, matplotlib) are made only by
+the commands that need them.
 """
 
 import argparse
 import json
-
 import sys
+import warnings
 
 from . import __version__, validation
 from .beam import Beam
@@ -69,6 +69,9 @@ def build_parser():
                         "(default 0, as the paper)")
     p.add_argument("--peak-rtol", type=float, default=1e-6,
                    help="relative tolerance of the maxima, in [1e-12, 0.1] (default 1e-6)")
+    p.add_argument("--linear-limit", type=float, default=validation.DEFAULT_LINEAR_LIMIT,
+                   help="warn when the max tip deflection exceeds this fraction of L, in "
+                        "(0, 1] (default 0.1)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     _beam_flags(p)
     p.set_defaults(func=_cmd_strike)
@@ -99,6 +102,21 @@ def build_parser():
     p.add_argument("--scenes", default=None,
                    help="directory of figure scenes (default: campaigns/paper of the checkout)")
     p.set_defaults(func=_cmd_paper)
+
+    p = sub.add_parser("bench", help="error against run time: peak tolerance, modes, numpy "
+                                     "and solve_ivp baselines")
+    p.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    p.add_argument("--out", default=None,
+                   help="also write bench.json, bench.md and error_vs_time.png to this directory")
+    p.add_argument("--scene", default=None,
+                   help="scene with a constant omega (default: campaigns/bench.toml of the "
+                        "checkout)")
+    p.add_argument("--strikes", type=int, default=None,
+                   help="strikes timed per kernel row (default 50000; --quick 2000)")
+    p.add_argument("--quick", action="store_true",
+                   help="small sizes and fewer rows (seconds): checks that it runs, measures "
+                        "little")
+    p.set_defaults(func=_cmd_bench)
     return parser
 
 
@@ -127,9 +145,13 @@ def _cmd_strike(args):
 
     beam = _beam(args)
     sol = rotating_solution(beam, args.modes, args.omega, args.direction)
-    r = strike(sol, args.location, args.mass, args.restitution, time=args.time,
-               window=args.window, particle_velocity=args.particle_velocity,
-               peak_rtol=args.peak_rtol)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = strike(sol, args.location, args.mass, args.restitution, time=args.time,
+                   window=args.window, particle_velocity=args.particle_velocity,
+                   peak_rtol=args.peak_rtol, linear_limit=args.linear_limit)
+    for w in caught:
+        print(f"bladestrike: warning: {w.message}", file=sys.stderr)
     values = {"frequencies_hz": sol.frequencies_hz.tolist(), "beam_velocity": r.beam_velocity,
               "particle_velocity": r.particle_velocity, "impulse": r.impulse,
               "energy": r.energy, "max_tip_deflection": r.max_tip_deflection,
@@ -177,10 +199,36 @@ def _cmd_summary(args):
 def _cmd_paper(args):
     from .paper import reproduce
 
-    files = reproduce(args.out, args.scenes)
+    from .strike import LinearValidityWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LinearValidityWarning)
+        files = reproduce(args.out, args.scenes)
     print(f"wrote {len(files)} files to {args.out}:")
     for f in files:
         print(f"  {f.name}")
+    flagged = sum(issubclass(w.category, LinearValidityWarning) for w in caught)
+    if flagged:
+        print(f"note: {flagged} of the figures' strikes deflect the tip by more than "
+              f"{100 * validation.DEFAULT_LINEAR_LIMIT:g} % of L, "
+              f"beyond the linear model's validity (the paper warns of this at omega = 10 rad/s)")
+
+
+def _cmd_bench(args):
+    from .bench import BENCH_SCENE, format_tables, run_bench, write_bench
+    from .scene import load_scene, strike_count
+
+    scene = load_scene(args.scene if args.scene is not None else BENCH_SCENE)
+    strikes = None if args.strikes is None else strike_count("--strikes", args.strikes)
+    if strikes is not None and strikes > 10**7:
+        raise ValueError(f"--strikes must be in [1, 10000000] for bench, got {strikes}")
+    verbose = sys.stderr.isatty()
+    result = run_bench(scene, quick=args.quick, strikes=strikes,
+                       progress=(lambda t: print(f"bench: {t} ...", file=sys.stderr))
+                       if verbose else None)
+    if args.out is not None:
+        write_bench(result, args.out)
+    print(json.dumps(result) if args.json else format_tables(result))
 
 
 def main(argv=None):

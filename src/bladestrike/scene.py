@@ -3,7 +3,8 @@
 TOML schema (every key optional unless marked; unknown keys are refused):
 
     [beam]     length, E, I, rho, hub_radius        default: the paper's Table 1
-    [model]    modes (7), direction ("chordwise"), impact ("restitution"), peak_rtol (1e-6)
+    [model]    modes (7), direction ("chordwise"), impact ("restitution"), peak_rtol (1e-6),
+               linear_limit (0.1: fraction of L above which a strike is flagged)
     [rotor]    omega                                 number [rad/s] or a distribution (required)
     [window]   duration                              [s] observed after each strike (required)
     [strikes]  count (required), seed (required),
@@ -30,11 +31,12 @@ OUTPUTS = {
     "beam_velocity": None, "particle_velocity": None, "impulse": None, "energy": None,
     "max_tip_deflection": "tip", "time_of_max": "tip",
     "max_root_moment": "root", "time_of_max_root_moment": "root",
+    "linear_validity_exceeded": "tip",
 }
 
 _SECTIONS = {
     "beam": ("length", "E", "I", "rho", "hub_radius"),
-    "model": ("modes", "direction", "impact", "peak_rtol"),
+    "model": ("modes", "direction", "impact", "peak_rtol", "linear_limit"),
     "rotor": ("omega",),
     "window": ("duration",),
     "strikes": ("count", "seed", "time", "location", "mass", "restitution", "particle_velocity"),
@@ -55,6 +57,7 @@ class Scene:
     direction: str
     impact: str
     peak_rtol: float
+    linear_limit: float
     window: float
     count: int
     seed: int
@@ -102,6 +105,8 @@ def parse_scene(text):
     with validation.section("[model]"):
         modes = validation.mode_count(model.get("modes", 7))
         peak_rtol = validation.peak_rtol(model.get("peak_rtol", 1e-6))
+        linear_limit = validation.linear_limit(
+            model.get("linear_limit", validation.DEFAULT_LINEAR_LIMIT))
     direction = validation.choice("[model].direction", model.get("direction", "chordwise"),
                                   validation.DIRECTIONS)
     impact = validation.choice("[model].impact", model.get("impact", "restitution"),
@@ -138,7 +143,7 @@ def parse_scene(text):
     if len(set(cols)) != len(cols):
         raise ValueError("[outputs].columns lists a column twice")
     assert all(c in COLUMNS for c in OUTPUTS)
-    return Scene(text, beam, modes, direction, impact, peak_rtol, window, count, seed,
+    return Scene(text, beam, modes, direction, impact, peak_rtol, linear_limit, window, count, seed,
                  particle_velocity, dists, tuple(cols))
 
 

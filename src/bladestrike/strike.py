@@ -5,6 +5,7 @@
 time history and beam shapes of its free response.
 """
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,10 @@ DEFAULT_WINDOW = 5.0
 PEAKS = ("tip", "root")
 
 
+class LinearValidityWarning(UserWarning):
+    """A strike's maximum tip deflection exceeds the linear-validity limit."""
+
+
 def _column(name, value, count, check):
     # Vectorised check: every value finite, and the extremes inside the allowed range.
     arr = np.asarray(value, dtype=float)
@@ -39,7 +44,7 @@ def _column(name, value, count, check):
 
 def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
                 window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-                state=None, modal=False):
+                state=None, modal=False, linear_limit=validation.DEFAULT_LINEAR_LIMIT):
     """Impact and response of a batch of strikes on one rotating beam.
 
     Parameters
@@ -66,13 +71,16 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     modal : bool
         Also return the modal initial conditions after impact (key ``"modal"``,
         shape (N, 2, n): eta0, etadot0).
+    linear_limit : float
+        Linear-validity limit as a fraction of L, in (0, 1] (default 0.1).
 
     Returns
     -------
     dict of ndarray
         ``beam_velocity, particle_velocity, impulse, energy, max_tip_deflection,
         time_of_max_tip (since impact), max_root_moment, time_of_max_root (since
-        impact)``, each shape (N,).
+        impact)``, each shape (N,); with the tip peak also ``linear_validity_exceeded``
+        (bool, max_tip_deflection > linear_limit * L).
     """
     if not isinstance(solution, RotatingSolution):
         raise ValueError(f"solution must be a RotatingSolution, got {type(solution).__name__}")
@@ -93,6 +101,7 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     strikes[3] = _column("particle_velocity", particle_velocity, count, validation.finite)
     window = validation.positive("window", window, "s")
     peak_rtol = validation.peak_rtol(peak_rtol)
+    linear_limit = validation.linear_limit(linear_limit)
     for p in peaks:
         validation.choice("peaks", p, PEAKS)
     if state is None:
@@ -127,6 +136,8 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         "max_root_moment": out[kernel.COL_MAX_ROOT],
         "time_of_max_root": out[kernel.COL_TIME_ROOT],
     }
+    if "tip" in peaks:
+        result["linear_validity_exceeded"] = result["max_tip_deflection"] > linear_limit * L
     if modal:
         result["modal"] = modal_arr
     return result
@@ -186,6 +197,11 @@ class StrikeResult:
         Absolute time of that maximum [s].
     eta0, etadot0 : ndarray, shape (n,)
         Modal coordinates and velocities just after impact.
+    linear_limit : float
+        Linear-validity limit, a fraction of L.
+    linear_validity_exceeded : bool
+        ``max_tip_deflection > linear_limit * L``: the small-deflection model is not
+        valid for this strike.
     """
 
     solution: RotatingSolution
@@ -204,6 +220,8 @@ class StrikeResult:
     time_of_max_root_moment: float
     eta0: np.ndarray
     etadot0: np.ndarray
+    linear_limit: float
+    linear_validity_exceeded: bool
 
     def _series(self, coef, t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -238,7 +256,8 @@ class StrikeResult:
 
 
 def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=DEFAULT_WINDOW,
-           particle_velocity=0.0, state=None, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS):
+           particle_velocity=0.0, state=None, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
+           linear_limit=validation.DEFAULT_LINEAR_LIMIT):
     """One strike on a rotating beam: impulse, energy, maxima and the free response.
 
     Parameters are those of :func:`strike_many` for a single strike, plus ``time``,
@@ -247,12 +266,26 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
     Returns
     -------
     StrikeResult
+
+    Warns
+    -----
+    LinearValidityWarning
+        When the maximum tip deflection exceeds ``linear_limit * L``.
     """
     time = validation.non_negative("time", time, "s")
     if state is not None:
         state = np.asarray(state, dtype=float)[None]
     r = strike_many(solution, location, mass, restitution, particle_velocity, window=window,
-                    peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True)
+                    peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True,
+                    linear_limit=linear_limit)
+    exceeded = bool(r.get("linear_validity_exceeded", [False])[0])
+    L = solution.beam.length
+    if exceeded:
+        warnings.warn(f"max tip deflection {r['max_tip_deflection'][0]:.4g} m is "
+                      f"{100 * r['max_tip_deflection'][0] / L:.3g} % of L = {L:g} m, above the "
+                      f"linear-validity limit of {100 * linear_limit:g} % of L: the "
+                      f"small-deflection model is not valid for this strike",
+                      LinearValidityWarning, stacklevel=2)
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
         mass=float(mass), restitution=float(restitution),
@@ -263,4 +296,5 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         time_of_max=time + float(r["time_of_max_tip"][0]),
         max_root_moment=float(r["max_root_moment"][0]),
         time_of_max_root_moment=time + float(r["time_of_max_root"][0]),
-        eta0=r["modal"][0, 0].copy(), etadot0=r["modal"][0, 1].copy())
+        eta0=r["modal"][0, 0].copy(), etadot0=r["modal"][0, 1].copy(),
+        linear_limit=float(linear_limit), linear_validity_exceeded=exceeded)

@@ -57,10 +57,17 @@ def summarize(df, thresholds=()):
     dict
         ``{"strikes": N, "columns": {name: {unit, count, mean, std, q1, q5, q50, q95, q99,
         q99.9}}, "thresholds": [{column, value, exceedances, probability, std_error,
-        ci95_low, ci95_high}]}``
+        ci95_low, ci95_high}]}``. A boolean column (``linear_validity_exceeded``) has
+        ``{unit, count, true, fraction, ci95_low, ci95_high}`` instead.
     """
     stats = {}
     for c in output_columns(df):
+        if df[c].dtype == bool:
+            k, n = int(df[c].sum()), len(df)
+            lo, hi = wilson_interval(k, n)
+            stats[c] = {"unit": COLUMNS[c].unit, "count": n, "true": k,
+                        "fraction": k / n if n else math.nan, "ci95_low": lo, "ci95_high": hi}
+            continue
         x = df[c].to_numpy(dtype=float)
         q = np.quantile(x, QUANTILES) if x.size else [math.nan] * len(QUANTILES)
         stats[c] = {"unit": COLUMNS[c].unit, "count": int(x.size), "mean": float(np.mean(x)),
@@ -84,8 +91,15 @@ def format_summary(s):
              "  (WARNING: the campaign is incomplete; these are the rows written so far — "
              "finish it with `bladestrike run ... --resume`)"),
              f"{'column':26s}{'unit':>7s}" + "".join(f"{k:>13s}" for k in keys)]
+    flags = []
     for c, st in s["columns"].items():
+        if "fraction" in st:
+            flags.append(f"{c}: {st['true']:,} of {st['count']:,} strikes "
+                         f"({st['fraction']:.6g}; 95 % Wilson interval [{st['ci95_low']:.6g}, "
+                         f"{st['ci95_high']:.6g}])")
+            continue
         lines.append(f"{c:26s}{st['unit']:>7s}" + "".join(f"{st[k]:13.5g}" for k in keys))
+    lines += flags
     for t in s["thresholds"]:
         lines.append(f"P({t['column']} > {t['value']:g}) = {t['probability']:.6g} "
                      f"+- {t['std_error']:.2g} (standard error; {t['exceedances']:,} of "

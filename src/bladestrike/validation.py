@@ -25,6 +25,12 @@ MAX_MODES = 200
 #: rounding of the modal sum itself and cannot be certified.
 PEAK_RTOL_RANGE = (1e-12, 1e-1)
 
+#: Default linear-validity limit: a strike whose maximum tip deflection exceeds this
+#: fraction of L is flagged. (The paper, discussing its Fig. 2, warns that the tip
+#: deflection at omega = 10 rad/s may exceed the valid limit of the linear model; the
+#: 10 % figure is this project's choice.)
+DEFAULT_LINEAR_LIMIT = 0.1
+
 
 def _as_float(name, value):
     if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
@@ -83,6 +89,18 @@ def choice(name, value, legal):
 def peak_rtol(value):
     """Return the peak-search relative tolerance, within PEAK_RTOL_RANGE."""
     return in_range("peak_rtol", value, *PEAK_RTOL_RANGE)
+
+
+def linear_limit(value):
+    """Return the linear-validity limit, a fraction of L in (0, 1]."""
+    try:
+        number = _as_float("linear_limit", value)
+    except ValueError:
+        number = math.nan
+    if not 0.0 < number <= 1.0:
+        raise ValueError(f"linear_limit must be in (0, 1] (a fraction of the beam length), "
+                         f"got {value!r}")
+    return number
 
 
 def _unit(unit):

@@ -1,0 +1,108 @@
+"""``bladestrike bench``: its reference against an independent optimiser, and its tables.
+
+One quick run (a few seconds) serves every table test. What is asserted are the claims
+the tables support: the kernel's maxima are within their certified tolerance of the
+reference, the sampled baselines are not, and solve_ivp's error follows its tolerance.
+No timing is asserted.
+"""
+
+import contextlib
+import io
+import json
+
+import numpy as np
+import pytest
+from reference import dense_max_abs
+
+from bladestrike.bench import reference_peaks
+from bladestrike.cli import main
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):
+        code = main(["bench", "--quick", "--json", "--out", str(out)])
+    assert code == 0
+    return json.loads(stdout.getvalue()), out
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_reference_peaks_against_bounded_optimiser(seed):
+    rng = np.random.default_rng(seed)
+    n = 6
+    freq = np.sort(rng.uniform(1.0, 80.0, n))
+    a = rng.normal(size=(3, n)) / freq
+    b = rng.normal(size=(3, n)) / freq
+    peak, tau = reference_peaks(a, b, freq, 3.0)
+    for i in range(3):
+        def f(t, i=i):
+            x = np.outer(np.atleast_1d(t), freq)
+            return np.cos(x) @ a[i] + np.sin(x) @ b[i]
+
+        # 400 samples per fastest period then a bounded optimiser (xatol 1e-13 s).
+        ref, t_ref = dense_max_abs(f, 3.0, int(3.0 * freq.max() / (2 * np.pi) * 400) + 1001)
+        assert peak[i] == pytest.approx(ref, rel=1e-12)
+        assert abs(f(tau[i])[0]) == pytest.approx(peak[i], rel=1e-13)
+
+
+def test_kernel_maxima_within_their_certified_tolerance(quick):
+    result, _ = quick
+    for row in result["tolerance"]:
+        # The certified bound: max / (1 + rtol) - round-off <= result <= max.
+        slack = row["peak_rtol"] / (1 + row["peak_rtol"]) + 1e-12
+        assert row["err_max_tip_deflection"] <= slack
+        assert row["err_max_root_moment"] <= slack
+    tight = [r for r in result["tolerance"] if r["peak_rtol"] <= 1e-6]
+    assert tight and all(r["err_time_of_max"] < 1e-6 for r in tight)
+
+
+def test_sampled_baselines_are_coarser_than_the_kernel(quick):
+    result, _ = quick
+    errs = [r["err_max_tip_deflection"] for r in result["numpy"]]
+    assert errs == sorted(errs, reverse=True)       # more samples, smaller error
+    kernel_err = min(r["err_max_tip_deflection"] for r in result["tolerance"])
+    assert kernel_err < 1e-3 * min(errs)
+
+
+def test_solve_ivp_error_follows_its_tolerance(quick):
+    rows = {(r["method"], r["rtol"]): r for r in quick[0]["solve_ivp"]}
+    assert rows[("DOP853", 1e-9)]["err_max_tip_deflection"] < 1e-6
+    assert rows[("RK45", 1e-6)]["err_max_tip_deflection"] < 1e-3
+    assert rows[("Radau", 1e-3)]["err_max_tip_deflection"] < 1e-1
+
+
+def test_mode_rows_and_files(quick):
+    result, out = quick
+    modes = [r["modes"] for r in result["modes"]]
+    assert modes == sorted(modes) and result["modes"][0]["change_impulse"] is None
+    assert all(r["change_impulse"] > 0 for r in result["modes"][1:])
+    assert any("does not converge" in note for note in result["notes"])
+    assert sorted(p.name for p in out.iterdir()) == ["bench.json", "bench.md",
+                                                     "error_vs_time.png"]
+    assert json.loads((out / "bench.json").read_text())["tolerance"] == result["tolerance"]
+    assert (out / "error_vs_time.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_bad_bench_input(tmp_path, capsys):
+    assert main(["bench", "--strikes", "0"]) == 2
+    assert "--strikes must be an integer in [1" in capsys.readouterr().err
+    scene = tmp_path / "s.toml"
+    scene.write_text("""[rotor]
+omega = { dist = "uniform", low = 1.0, high = 5.0 }
+[window]
+duration = 1.0
+[strikes]
+count = 10
+seed = 1
+time = 0.0
+location = 5.0
+mass = 0.1
+restitution = 1.0
+[outputs]
+columns = ["impulse"]
+""")
+    assert main(["bench", "--scene", str(scene), "--out", str(tmp_path / "o")]) == 2
+    assert "constant [rotor].omega" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
