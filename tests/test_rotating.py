@@ -1,5 +1,6 @@
 """Rotating frequencies against published tables, the chordwise identity, orthonormality."""
 
+import mpmath
 import numpy as np
 import pytest
 
@@ -94,3 +95,22 @@ def test_unstable_stiffness_is_refused():
 def test_solution_is_cached():
     a = rotating_solution(PAPER_BEAM, 7, 5.0)
     assert rotating_solution(PAPER_BEAM, 7, 5.0) is a
+
+
+def test_low_frequencies_of_many_modes_to_round_off_against_mpmath():
+    # The same K(omega) and M solved in mpmath at 30 digits (Cholesky reduction, Jacobi
+    # eigsy). A single double-precision eigh is off by ~eps lambda_max / lambda_k on the low
+    # modes (measured 8e-12 on mode 2 here); the engine re-solves them in the span of the
+    # lowest vectors, which brings every mode to a few ulp.
+    n = 40
+    sol = rotating_solution(PAPER_BEAM, n, 5.0)
+    with mpmath.workdps(30):
+        K = mpmath.matrix(sol.stiffness.tolist())
+        M = mpmath.matrix(sol.quad.M.tolist())
+        Li = mpmath.cholesky(M) ** -1
+        A = Li * K * Li.T
+        ref = np.sort([float(mpmath.sqrt(x)) for x in mpmath.eigsy((A + A.T) / 2,
+                                                                   eigvals_only=True)])
+    assert np.max(np.abs(sol.frequencies / ref - 1.0)) < 8 * np.finfo(float).eps
+    V = sol.vectors
+    assert np.max(np.abs(V.T @ sol.quad.M @ V - np.eye(n))) < 1e-13

@@ -75,11 +75,30 @@ class RotatingSolution:
         return mode_shapes(self.n, xi)[0].T @ self.vectors
 
 
+#: Smallest block re-solved in the span of the lowest vectors.
+_REFINE_MIN = 4
+
+
+def _reduced_eigh(K, M):
+    # The standard reduction of LAPACK's sygv: M = C C^T, eigh of C^-1 K C^-T, v = C^-T w.
+    c = np.linalg.cholesky(M)
+    ci = np.linalg.inv(c)
+    a = ci @ K @ ci.T
+    eigval, w = np.linalg.eigh(0.5 * (a + a.T))
+    return eigval, ci.T @ w
+
+
 def generalized_eigh(K, M):
     """Eigenvalues (ascending) and M-orthonormal eigenvectors of K v = lambda M v.
 
-    The standard reduction of LAPACK's sygv, in numpy (which spares the start-up cost of
-    importing scipy.linalg): M = C C^T (Cholesky), eigh of C^-1 K C^-T, v = C^-T w.
+    A symmetric eigensolver's eigenvalue errors are of order eps * lambda_max, which for
+    the lowest of many modes is a relative error of eps * lambda_max / lambda_1 (about 1e-10
+    at 100 modes, where lambda_max / lambda_1 ~ 1e9). So after the full solve, the lowest
+    half of the vectors is re-solved in its own span (Rayleigh-Ritz: the projected matrices
+    have norm ~ lambda_{n/2}), then the lowest quarter of those, and so on down to
+    ``_REFINE_MIN`` vectors: mode k ends with an error of order eps * lambda_{2k}. The span
+    of each block is unchanged, so M-orthogonality to the higher vectors is kept. In numpy
+    (which spares the start-up cost of importing scipy.linalg).
 
     Parameters
     ----------
@@ -88,11 +107,15 @@ def generalized_eigh(K, M):
     M : ndarray, shape (n, n)
         Symmetric positive definite.
     """
-    c = np.linalg.cholesky(M)
-    ci = np.linalg.inv(c)
-    a = ci @ K @ ci.T
-    eigval, w = np.linalg.eigh(0.5 * (a + a.T))
-    return eigval, ci.T @ w
+    eigval, vectors = _reduced_eigh(K, M)
+    m = len(eigval) // 2
+    while m >= _REFINE_MIN:
+        w = vectors[:, :m]
+        lam, y = _reduced_eigh(w.T @ K @ w, w.T @ M @ w)
+        eigval[:m] = lam
+        vectors[:, :m] = w @ y
+        m //= 2
+    return eigval, vectors
 
 
 def stiffness_matrix(quad, omega, direction):
