@@ -100,3 +100,85 @@ def dense_max_abs(f, duration, samples):
     if -res.fun >= y[j]:
         return -res.fun, res.x
     return y[j], t[j]
+
+
+def modal_solution(quad, K):
+    """Frequencies [rad/s] and M-orthonormal modes of K v = Omega^2 M v by scipy.linalg.eigh.
+
+    LAPACK's generalized driver (sygvd), not the engine's own Cholesky reduction.
+    """
+    from scipy.linalg import eigh
+
+    lam, vectors = eigh(K, quad.M)
+    return np.sqrt(lam), vectors
+
+
+def output_harmonics(quad, K, q0, qdot0, row):
+    """y(t) = row . q(t) of the free response of M q'' + K q = 0 as sum a_k cos + b_k sin.
+
+    Returns (a, b, freq) from :func:`modal_solution` (scipy's eigendecomposition).
+    """
+    freq, vectors = modal_solution(quad, K)
+    c = np.asarray(row, float) @ vectors
+    eta0 = vectors.T @ (quad.M @ np.asarray(q0, float))
+    etadot0 = vectors.T @ (quad.M @ np.asarray(qdot0, float))
+    return c * eta0, c * etadot0 / freq, freq
+
+
+def harmonic_sum(a, b, freq, chunk=4096):
+    """f(t) = sum_k a_k cos(freq_k t) + b_k sin(freq_k t), evaluated with numpy sin/cos."""
+    def f(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        out = np.empty(t.size)
+        for s in range(0, t.size, chunk):
+            x = np.outer(t[s:s + chunk], freq)
+            out[s:s + chunk] = np.cos(x) @ a + np.sin(x) @ b
+        return out
+    return f
+
+
+def long_window_max_abs(a, b, freq, duration, per_period=16, keep=2e-3):
+    """max |f| of a harmonic sum over a long window: direct sin/cos samples, then Newton.
+
+    ``per_period`` samples per period of the fastest mode; every local maximum of the
+    samples within ``keep`` (relative) of the best is refined by Newton on f' = 0. Returns
+    (maximum, time).
+    """
+    f = harmonic_sum(a, b, freq)
+    t = np.linspace(0.0, duration, int(duration * freq.max() / (2 * np.pi) * per_period) + 1)
+    y = np.abs(f(t))
+    local = np.flatnonzero((y[1:-1] >= y[:-2]) & (y[1:-1] >= y[2:])) + 1
+    s = t[local[y[local] >= y.max() * (1 - keep)]]
+    for _ in range(30):
+        x = np.outer(s, freq)
+        d1 = (np.cos(x) * (freq * b) - np.sin(x) * (freq * a)).sum(1)
+        d2 = -(np.cos(x) * (freq**2 * a) + np.sin(x) * (freq**2 * b)).sum(1)
+        s = np.clip(s - d1 / d2, 0.0, duration)
+    cand = np.concatenate([t[[int(np.argmax(y))]], s])
+    v = np.abs(f(cand))
+    j = int(np.argmax(v))
+    return v[j], cand[j]
+
+
+def taylor_output(quad, K, q0, qdot0, row, tau, terms=16):
+    """row . q(tau) of M q'' + K q = 0 by its Taylor series at tau = 0 (no eigenvectors).
+
+    q(tau) = sum_j (-A)^j (q0 tau^(2j) / (2j)! + qdot0 tau^(2j+1) / (2j+1)!), A = M^-1 K;
+    ``tau`` a scalar or an array (the series' coefficients are computed once).
+    """
+    A = np.linalg.solve(quad.M, K)
+    u = np.asarray(q0, float).copy()
+    v = np.asarray(qdot0, float).copy()
+    row = np.asarray(row, float)
+    coef = np.zeros(2 * terms)
+    for j in range(terms):
+        coef[2 * j] = row @ u / math.factorial(2 * j)
+        coef[2 * j + 1] = row @ v / math.factorial(2 * j + 1)
+        u = -A @ u
+        v = -A @ v
+    tau = np.asarray(tau, float)
+    # Horner's rule, highest power first.
+    total = np.zeros_like(tau)
+    for c in coef[::-1]:
+        total = total * tau + c
+    return total if total.ndim else float(total)
