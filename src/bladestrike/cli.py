@@ -209,7 +209,7 @@ def _cmd_paper(args):
         print(f"  {f.name}")
     flagged = sum(issubclass(w.category, LinearValidityWarning) for w in caught)
     if flagged:
-        print(f"note: {flagged} of the figures' strikes deflect the tip by more than "
+        print(f"note: {flagged} strikes behind these figures deflect the tip by more than "
               f"{100 * validation.DEFAULT_LINEAR_LIMIT:g} % of L, "
               f"beyond the linear model's validity (the paper warns of this at omega = 10 rad/s)")
 
