@@ -62,7 +62,8 @@ def compute_rows(scene, seed, start, stop):
         r = strike_many(_solution(scene, omega), p["location"][idx], p["mass"][idx],
                         p["restitution"][idx], scene.particle_velocity, window=scene.window,
                         peak_rtol=scene.peak_rtol, peaks=scene.peaks,
-                        linear_limit=scene.linear_limit)
+                        linear_limit=scene.linear_limit, impact=scene.impact,
+                        contact_stiffness=scene.contact_stiffness)
         r["time_of_max"] = p["time"][idx] + r.pop("time_of_max_tip")
         r["time_of_max_root_moment"] = p["time"][idx] + r.pop("time_of_max_root")
         for c in scene.columns:
@@ -82,6 +83,8 @@ def arrow_schema(scene, seed, strikes):
                                metadata={"unit": col.unit, "description": col.description}))
     omega = scene.distributions["omega"]
     modal = {"modes": scene.modes, "direction": scene.direction, "impact": scene.impact,
+             **({"contact_stiffness": scene.contact_stiffness} if scene.impact == "contact"
+                else {}),
              "omega": omega.describe()}
     if omega.is_constant:
         modal["frequencies_hz"] = _solution(scene, omega.p["value"]).frequencies_hz.tolist()

@@ -42,8 +42,9 @@ def _beam(args):
 
 
 def build_parser():
-    parser = _Parser(prog="bladestrike", description="Impact analysis of rotating beams struck "
-                     "by a particle: closed-form modal response after a restitution impact.")
+    parser = _Parser(prog="bladestrike", description="Impact analysis of rotating beams "
+                     "struck by a particle: closed-form modal response after a rigid "
+                     "(restitution) or contact-spring impact.")
     parser.add_argument("--version", action="version", version=f"bladestrike {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -69,6 +70,12 @@ def build_parser():
                         "(default 0, as the paper)")
     p.add_argument("--peak-rtol", type=float, default=1e-6,
                    help="relative tolerance of the maxima, in [1e-12, 0.1] (default 1e-6)")
+    p.add_argument("--impact", default="restitution", choices=validation.IMPACT_MODELS,
+                   help="impact model: the paper's rigid impact, or a contact spring and "
+                        "dashpot that converges in modes (default restitution)")
+    p.add_argument("--contact-stiffness", type=float,
+                   default=validation.DEFAULT_CONTACT_STIFFNESS,
+                   help="contact spring k_c [N/m] of --impact contact (> 0, default 1e5)")
     p.add_argument("--linear-limit", type=float, default=validation.DEFAULT_LINEAR_LIMIT,
                    help="warn when the max tip deflection exceeds this fraction of L, in "
                         "(0, 1] (default 0.1)")
@@ -149,7 +156,8 @@ def _cmd_strike(args):
         warnings.simplefilter("always")
         r = strike(sol, args.location, args.mass, args.restitution, time=args.time,
                    window=args.window, particle_velocity=args.particle_velocity,
-                   peak_rtol=args.peak_rtol, linear_limit=args.linear_limit)
+                   peak_rtol=args.peak_rtol, linear_limit=args.linear_limit,
+                   impact=args.impact, contact_stiffness=args.contact_stiffness)
     for w in caught:
         print(f"bladestrike: warning: {w.message}", file=sys.stderr)
     values = {"frequencies_hz": sol.frequencies_hz.tolist(), "beam_velocity": r.beam_velocity,
@@ -160,7 +168,10 @@ def _cmd_strike(args):
     if args.json:
         print(json.dumps(values))
         return
-    print(f"strike on a {args.direction} beam, {args.modes} modes, omega = {args.omega:g} rad/s: "
+    print(f"strike on a {args.direction} beam, {args.modes} modes, omega = {args.omega:g} rad/s, "
+          f"{args.impact} impact"
+          + (f" (k_c = {args.contact_stiffness:g} N/m, contact {r.contact_duration:.6g} s)"
+             if args.impact == "contact" else "") + ": "
           f"a = {args.location:g} m, m = {args.mass:g} kg, e = {args.restitution:g}, "
           f"t_I = {args.time:g} s, window {args.window:g} s")
     print(f"  {'frequencies [Hz]':22s} " + " ".join(f"{v:.6g}" for v in values["frequencies_hz"]))
@@ -171,8 +182,9 @@ def _cmd_strike(args):
           f"absolute time of max_root_moment")
     if r.impulse == 0.0:
         print("  note: the impact point does not approach the particle (v_b <= v_m): no impact")
-    print("  note: restitution-model results depend on the number of modes (G grows with n); "
-          "see README, 'Mode count'")
+    if args.impact == "restitution":
+        print("  note: restitution-model results depend on the number of modes (G grows with "
+              "n); see README, 'Mode count'")
 
 
 def _cmd_run(args):

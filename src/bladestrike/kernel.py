@@ -57,7 +57,8 @@ import numpy as np
 from numba import prange
 
 from ._jit import inline_kernel, kernel, parallel_kernel
-from .impact import restitution_impulse
+from .contact import contact_phase
+from .impact import contact_damping_ratio, restitution_impulse
 from .modes import eval_phi_at
 
 #: Grid intervals per period of the fastest mode.
@@ -96,7 +97,12 @@ COL_MAX_TIP = 4
 COL_TIME_TIP = 5
 COL_MAX_ROOT = 6
 COL_TIME_ROOT = 7
-N_COLUMNS = 8
+COL_CONTACT_DURATION = 8
+N_COLUMNS = 9
+
+#: Impact model codes of strike_batch's ``impact`` argument.
+IMPACT_RESTITUTION = 0
+IMPACT_CONTACT = 1
 
 
 @inline_kernel
@@ -687,15 +693,18 @@ def _times(matrix, vector, out):
 
 
 @parallel_kernel
-def strike_batch(model, vectors, mass_matrix, table, outputs, strikes, state, rtol, duration,
-                 want, out, modal):
-    """Restitution impact and closed-form response of many strikes at one speed.
+def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, state, rtol,
+                 duration, want, out, modal):
+    """Impact and closed-form response of many strikes at one speed.
 
     Parameters
     ----------
     model : ndarray, shape (4,)
         (omega [rad/s], hub radius [m], length [m], rigid factor): the rigid
         impact-point speed is rigid_factor * omega * (r + a) (1 chordwise, 0 flapwise).
+    impact : ndarray, shape (2,)
+        (model code, contact stiffness k_c [N/m]): IMPACT_RESTITUTION (the paper's rigid
+        impact) or IMPACT_CONTACT (:mod:`bladestrike.contact`).
     vectors : ndarray, shape (n, n)
         M-orthonormal rotating modes V.
     mass_matrix : ndarray, shape (n, n)
@@ -718,9 +727,11 @@ def strike_batch(model, vectors, mass_matrix, table, outputs, strikes, state, rt
     out : ndarray, shape (N_COLUMNS, N)
         Written: beam velocity, particle velocity, impulse, energy, max |tip|,
         its time since impact, max |root moment|, its time (peaks left NaN when
-        not wanted).
+        not wanted), contact duration (0 for the rigid impact).
     modal : ndarray, shape (K, 2, n)
-        Written when K = N: modal initial conditions (eta0, etadot0) after impact.
+        Written when K = N: modal initial conditions (eta0, etadot0) of the free response
+        after impact, referred to the impact instant (for the contact model, the free
+        response after the contact extended back to its start).
     """
     n = vectors.shape[0]
     count = strikes.shape[1]
@@ -729,6 +740,8 @@ def strike_batch(model, vectors, mass_matrix, table, outputs, strikes, state, rt
     length = model[2]
     rigid = model[3]
     freq = outputs[0]
+    code = int(impact[0])
+    stiffness = impact[1]
     tables, grid, rot, half, split = peak_tables(freq, duration)
     blocks = (count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK
     for blk in prange(blocks):
@@ -737,6 +750,8 @@ def strike_batch(model, vectors, mass_matrix, table, outputs, strikes, state, rt
         work = _workspace(n, tables)
         buf = np.empty((7, n))
         phi, p, eta0, etadot0, a, b, mq = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6]
+        after = np.empty((2, n))
+        contact_max = np.zeros((2, 2))
         for i in range(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK)):
             location = strikes[0, i]
             eval_phi_at(table, location / length, phi)
@@ -757,16 +772,37 @@ def strike_batch(model, vectors, mass_matrix, table, outputs, strikes, state, rt
             else:
                 eta0[:] = 0.0
                 etadot0[:] = 0.0
-            impulse, particle_after = restitution_impulse(
-                approach, strikes[3, i], strikes[1, i], strikes[2, i], inverse_mass)
+            mass = strikes[1, i]
+            vm = strikes[3, i]
+            t_end = 0.0
+            contact_max[:, :] = 0.0
+            if code == IMPACT_CONTACT and approach > vm:
+                zeta = contact_damping_ratio(strikes[2, i])
+                ydot0 = vm - rigid * omega * (hub + location)
+                t_end, ydot_end = contact_phase(
+                    freq, p, mass, stiffness, 2.0 * zeta * math.sqrt(stiffness * mass), eta0,
+                    etadot0, ydot0, outputs[1:], duration, after, contact_max)
+                impulse = mass * (ydot_end - ydot0)
+                particle_after = vm + impulse / mass
+                # The free response from t_end, extended back to the start of contact.
+                for k in range(n):
+                    cs = math.cos(freq[k] * t_end)
+                    sn = math.sin(freq[k] * t_end)
+                    eta0[k] = after[0, k] * cs - after[1, k] / freq[k] * sn
+                    etadot0[k] = after[0, k] * freq[k] * sn + after[1, k] * cs
+            else:
+                impulse, particle_after = restitution_impulse(
+                    approach, vm, mass, strikes[2, i], inverse_mass)
+                for k in range(n):
+                    etadot0[k] -= impulse * p[k]
             energy = 0.0
             for k in range(n):
-                etadot0[k] -= impulse * p[k]
                 energy += 0.5 * (etadot0[k] * etadot0[k] + freq[k] * freq[k] * eta0[k] * eta0[k])
             out[COL_BEAM_VELOCITY, i] = approach
             out[COL_PARTICLE_VELOCITY, i] = particle_after
             out[COL_IMPULSE, i] = impulse
             out[COL_ENERGY, i] = energy
+            out[COL_CONTACT_DURATION, i] = t_end
             if modal.shape[0] > 0:
                 for k in range(n):
                     modal[i, 0, k] = eta0[k]
@@ -783,5 +819,16 @@ def strike_batch(model, vectors, mass_matrix, table, outputs, strikes, state, rt
                     b[k] = c[k] * etadot0[k] / freq[k]
                 peak, tau, _ = _peak_search(a, b, freq, duration, rtol, tables, grid, rot,
                                             half, split, work)
+                if tau < t_end:
+                    # The extension's maximum falls inside the contact phase: search the
+                    # free phase on its own (own tables; rare).
+                    for k in range(n):
+                        a[k] = c[k] * after[0, k]
+                        b[k] = c[k] * after[1, k] / freq[k]
+                    peak, tau, _ = peak_abs(a, b, freq, duration - t_end, rtol)
+                    tau += t_end
+                if contact_max[w, 0] > peak:
+                    peak = contact_max[w, 0]
+                    tau = contact_max[w, 1]
                 out[col, i] = peak
                 out[col + 1, i] = tau

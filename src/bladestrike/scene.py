@@ -3,7 +3,8 @@
 TOML schema (every key optional unless marked; unknown keys are refused):
 
     [beam]     length, E, I, rho, hub_radius        default: the paper's Table 1
-    [model]    modes (7), direction ("chordwise"), impact ("restitution"), peak_rtol (1e-6),
+    [model]    modes (7), direction ("chordwise"), impact ("restitution" | "contact"),
+               contact_stiffness (1e5 N/m, contact model), peak_rtol (1e-6),
                linear_limit (0.1: fraction of L above which a strike is flagged)
     [rotor]    omega                                 number [rad/s] or a distribution (required)
     [window]   duration                              [s] observed after each strike (required)
@@ -22,6 +23,7 @@ from pathlib import Path
 
 from . import validation
 from .beam import Beam
+from .impact import CONTACT_MIN_RESTITUTION
 from .outputs import COLUMNS
 from .rotating import check_speed_range
 from .sampling import parse_distribution
@@ -31,12 +33,12 @@ OUTPUTS = {
     "beam_velocity": None, "particle_velocity": None, "impulse": None, "energy": None,
     "max_tip_deflection": "tip", "time_of_max": "tip",
     "max_root_moment": "root", "time_of_max_root_moment": "root",
-    "linear_validity_exceeded": "tip",
+    "linear_validity_exceeded": "tip", "contact_duration": None,
 }
 
 _SECTIONS = {
     "beam": ("length", "E", "I", "rho", "hub_radius"),
-    "model": ("modes", "direction", "impact", "peak_rtol", "linear_limit"),
+    "model": ("modes", "direction", "impact", "contact_stiffness", "peak_rtol", "linear_limit"),
     "rotor": ("omega",),
     "window": ("duration",),
     "strikes": ("count", "seed", "time", "location", "mass", "restitution", "particle_velocity"),
@@ -56,6 +58,7 @@ class Scene:
     modes: int
     direction: str
     impact: str
+    contact_stiffness: float
     peak_rtol: float
     linear_limit: float
     window: float
@@ -111,6 +114,9 @@ def parse_scene(text):
                                   validation.DIRECTIONS)
     impact = validation.choice("[model].impact", model.get("impact", "restitution"),
                                validation.IMPACT_MODELS)
+    contact_stiffness = validation.positive(
+        "[model].contact_stiffness",
+        model.get("contact_stiffness", validation.DEFAULT_CONTACT_STIFFNESS), "N/m")
     for sec_name, key in (("rotor", "omega"), ("window", "duration"), ("strikes", "count"),
                           ("strikes", "seed"), ("outputs", "columns")):
         if key not in sec[sec_name]:
@@ -128,7 +134,9 @@ def parse_scene(text):
         "time": parse_distribution("[strikes].time", st["time"], 0.0, inf),
         "location": parse_distribution("[strikes].location", st["location"], 0.0, L),
         "mass": parse_distribution("[strikes].mass", st["mass"], 0.0, inf, low_open=True),
-        "restitution": parse_distribution("[strikes].restitution", st["restitution"], 0.0, 1.0),
+        "restitution": parse_distribution("[strikes].restitution", st["restitution"],
+                                          CONTACT_MIN_RESTITUTION if impact == "contact"
+                                          else 0.0, 1.0),
         "omega": parse_distribution("[rotor].omega", sec["rotor"]["omega"], 0.0, inf),
     }
     with validation.section("[rotor].omega"):
@@ -143,7 +151,8 @@ def parse_scene(text):
     if len(set(cols)) != len(cols):
         raise ValueError("[outputs].columns lists a column twice")
     assert all(c in COLUMNS for c in OUTPUTS)
-    return Scene(text, beam, modes, direction, impact, peak_rtol, linear_limit, window, count, seed,
+    return Scene(text, beam, modes, direction, impact, contact_stiffness, peak_rtol, linear_limit,
+                 window, count, seed,
                  particle_velocity, dists, tuple(cols))
 
 

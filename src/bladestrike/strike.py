@@ -11,7 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel, validation
-from .modes import mode_table
+from .contact import contact_series
+from .impact import CONTACT_MIN_RESTITUTION, contact_damping_ratio
+from .modes import mode_shapes, mode_table
 from .rotating import RotatingSolution
 
 #: Default peak-search relative tolerance (see :mod:`bladestrike.kernel`).
@@ -44,7 +46,8 @@ def _column(name, value, count, check):
 
 def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
                 window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-                state=None, modal=False, linear_limit=validation.DEFAULT_LINEAR_LIMIT):
+                state=None, modal=False, linear_limit=validation.DEFAULT_LINEAR_LIMIT,
+                impact="restitution", contact_stiffness=validation.DEFAULT_CONTACT_STIFFNESS):
     """Impact and response of a batch of strikes on one rotating beam.
 
     Parameters
@@ -73,14 +76,22 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         shape (N, 2, n): eta0, etadot0).
     linear_limit : float
         Linear-validity limit as a fraction of L, in (0, 1] (default 0.1).
+    impact : {"restitution", "contact"}
+        Impact model: the paper's rigid impact with coefficient of restitution e, or a
+        contact spring and dashpot (:mod:`bladestrike.contact`), whose dashpot gives the
+        particle the restitution e against a rigid target (e >= 1e-3).
+    contact_stiffness : float
+        Contact spring k_c [N/m], > 0 (contact model only; default 1e5).
 
     Returns
     -------
     dict of ndarray
         ``beam_velocity, particle_velocity, impulse, energy, max_tip_deflection,
         time_of_max_tip (since impact), max_root_moment, time_of_max_root (since
-        impact)``, each shape (N,); with the tip peak also ``linear_validity_exceeded``
-        (bool, max_tip_deflection > linear_limit * L).
+        impact), contact_duration [s] (0 for the rigid impact)``, each shape (N,); with the
+        tip peak also ``linear_validity_exceeded`` (bool, max_tip_deflection >
+        linear_limit * L). For the contact model, times count from the start of contact
+        and ``modal`` holds the free response after the contact extended back to its start.
     """
     if not isinstance(solution, RotatingSolution):
         raise ValueError(f"solution must be a RotatingSolution, got {type(solution).__name__}")
@@ -96,8 +107,11 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     strikes[0] = _column("location", location, count,
                          lambda nm, v: validation.in_range(nm, v, 0.0, L, "m"))
     strikes[1] = _column("mass", mass, count, lambda nm, v: validation.positive(nm, v, "kg"))
+    impact = validation.choice("impact", impact, validation.IMPACT_MODELS)
+    e_min = CONTACT_MIN_RESTITUTION if impact == "contact" else 0.0
     strikes[2] = _column("restitution", restitution, count,
-                         lambda nm, v: validation.in_range(nm, v, 0.0, 1.0))
+                         lambda nm, v: validation.in_range(nm, v, e_min, 1.0))
+    contact_stiffness = validation.positive("contact_stiffness", contact_stiffness, "N/m")
     strikes[3] = _column("particle_velocity", particle_velocity, count, validation.finite)
     window = validation.positive("window", window, "s")
     peak_rtol = validation.peak_rtol(peak_rtol)
@@ -123,7 +137,9 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     want = np.array([p in peaks for p in PEAKS])
     out = np.empty((kernel.N_COLUMNS, count))
     modal_arr = np.empty((count if modal else 0, 2, n))
-    kernel.strike_batch(model, np.ascontiguousarray(solution.vectors),
+    code = kernel.IMPACT_CONTACT if impact == "contact" else kernel.IMPACT_RESTITUTION
+    kernel.strike_batch(model, np.array([code, contact_stiffness]),
+                        np.ascontiguousarray(solution.vectors),
                         np.ascontiguousarray(solution.quad.M), mode_table(n), outputs,
                         strikes, state_arr, peak_rtol, window, want, out, modal_arr)
     result = {
@@ -135,6 +151,7 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         "time_of_max_tip": out[kernel.COL_TIME_TIP],
         "max_root_moment": out[kernel.COL_MAX_ROOT],
         "time_of_max_root": out[kernel.COL_TIME_ROOT],
+        "contact_duration": out[kernel.COL_CONTACT_DURATION],
     }
     if "tip" in peaks:
         result["linear_validity_exceeded"] = result["max_tip_deflection"] > linear_limit * L
@@ -202,6 +219,13 @@ class StrikeResult:
     linear_validity_exceeded : bool
         ``max_tip_deflection > linear_limit * L``: the small-deflection model is not
         valid for this strike.
+    impact : str
+        Impact model.
+    contact_duration : float
+        Duration of the contact phase [s] (0 for the rigid impact).
+    contact : tuple or None
+        The contact phase's parameters (frequencies, p, m, k_c, c, pre-impact eta and
+        etadot, particle velocity relative to the rigid point) for its histories.
     """
 
     solution: RotatingSolution
@@ -222,6 +246,9 @@ class StrikeResult:
     etadot0: np.ndarray
     linear_limit: float
     linear_validity_exceeded: bool
+    impact: str = "restitution"
+    contact_duration: float = 0.0
+    contact: tuple = None
 
     def _series(self, coef, t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -229,9 +256,15 @@ class StrikeResult:
             raise ValueError("t must be a finite scalar or 1-d array of times [s]")
         tau = t - self.time
         out = np.zeros((coef.shape[0], t.size))
-        after = tau >= 0.0
+        free = tau >= self.contact_duration
         modal = np.stack([self.eta0, self.etadot0])[None]
-        out[:, after] = response_series(self.solution, modal, coef, tau[after])[0]
+        out[:, free] = response_series(self.solution, modal, coef, tau[free])[0]
+        during = (tau >= 0.0) & ~free
+        if during.any():
+            part = np.empty((coef.shape[0], int(during.sum())))
+            contact_series(*self.contact, np.ascontiguousarray(coef, dtype=float),
+                           np.ascontiguousarray(tau[during]), part)
+            out[:, during] = part
         return out
 
     def tip_deflection(self, t):
@@ -257,7 +290,8 @@ class StrikeResult:
 
 def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=DEFAULT_WINDOW,
            particle_velocity=0.0, state=None, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-           linear_limit=validation.DEFAULT_LINEAR_LIMIT):
+           linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution",
+           contact_stiffness=validation.DEFAULT_CONTACT_STIFFNESS):
     """One strike on a rotating beam: impulse, energy, maxima and the free response.
 
     Parameters are those of :func:`strike_many` for a single strike, plus ``time``,
@@ -277,7 +311,8 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         state = np.asarray(state, dtype=float)[None]
     r = strike_many(solution, location, mass, restitution, particle_velocity, window=window,
                     peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True,
-                    linear_limit=linear_limit)
+                    linear_limit=linear_limit, impact=impact,
+                    contact_stiffness=contact_stiffness)
     exceeded = bool(r.get("linear_validity_exceeded", [False])[0])
     L = solution.beam.length
     if exceeded:
@@ -297,4 +332,24 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         max_root_moment=float(r["max_root_moment"][0]),
         time_of_max_root_moment=time + float(r["time_of_max_root"][0]),
         eta0=r["modal"][0, 0].copy(), etadot0=r["modal"][0, 1].copy(),
-        linear_limit=float(linear_limit), linear_validity_exceeded=exceeded)
+        linear_limit=float(linear_limit), linear_validity_exceeded=exceeded, impact=impact,
+        contact_duration=float(r["contact_duration"][0]),
+        contact=_contact_parameters(solution, location, mass, restitution, particle_velocity,
+                                    state, contact_stiffness) if impact == "contact" else None)
+
+
+def _contact_parameters(solution, location, mass, restitution, particle_velocity, state,
+                        stiffness):
+    # What contact_series needs to evaluate the contact phase of one strike.
+    n = solution.n
+    p = mode_shapes(n, np.array([location / solution.beam.length]))[0][:, 0] @ solution.vectors
+    if state is None:
+        eta = np.zeros((2, n))
+    else:
+        eta = solution.vectors.T @ solution.quad.M @ state[0].T
+        eta = np.ascontiguousarray(eta.T)
+    rigid = solution.omega * (solution.beam.hub_radius + location) \
+        if solution.direction == "chordwise" else 0.0
+    damping = 2.0 * contact_damping_ratio(float(restitution)) * np.sqrt(stiffness * mass)
+    return (solution.frequencies, np.ascontiguousarray(p), float(mass), float(stiffness),
+            float(damping), eta[0], eta[1], float(particle_velocity) - rigid)

@@ -14,8 +14,14 @@ import numpy as np
 #: ``flapwise`` is out of it and has no ``-omega^2 M`` softening term.
 DIRECTIONS = ("chordwise", "flapwise")
 
-#: Impact models.
-IMPACT_MODELS = ("restitution",)
+#: Impact models: the paper's rigid restitution impact, and a contact spring and dashpot
+#: (:mod:`bladestrike.contact`).
+IMPACT_MODELS = ("restitution", "contact")
+
+#: Default contact stiffness k_c [N/m] of the contact model: a 0.1 kg particle then stays
+#: in contact for about 2.6 ms at the paper's tip (e = 1), and 40 and 80 modes agree to
+#: 3e-4 in impulse and maxima (README, "Impact models").
+DEFAULT_CONTACT_STIFFNESS = 1e5
 
 #: Largest number of modes accepted. The eigenfunctions stay accurate far beyond it;
 #: the cap keeps quadrature and peak-search cost bounded.
