@@ -16,6 +16,7 @@ from scipy.optimize import brentq
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.impact import contact_damping_ratio, kelvin_voigt_restitution
+from bladestrike.impact_model import ImpactModel
 from bladestrike.modes import mode_shapes
 
 
@@ -130,7 +131,7 @@ def test_contact_strike_against_solve_ivp(case):
         state = np.array([q0, qdot0])
     window = 1.5
     r = strike(sol, location, mass, e, time=0.0, window=window, particle_velocity=vm,
-               state=state, impact="contact", contact_stiffness=k, peak_rtol=1e-10)
+               state=state, impact=ImpactModel("contact", contact_stiffness=k), peak_rtol=1e-10)
     ref = _contact_reference(sol, location, mass, e, k, window, vm, q0, qdot0)
     # The end of contact to 1e-9 of its duration (the event location's tolerance), the
     # impulse and the post-contact modal energy to 1e-9 (DOP853 at rtol 1e-12 over the
@@ -164,13 +165,15 @@ def test_rigid_limit_is_the_restitution_model_with_the_two_body_restitution():
     rigid = strike(sol, location, mass, e_eff, time=0.0)
     gaps = []
     for k in (1e6, 1e8, 1e10):
-        r = strike(sol, location, mass, e, time=0.0, impact="contact", contact_stiffness=k)
+        r = strike(sol, location, mass, e, time=0.0,
+                   impact=ImpactModel("contact", contact_stiffness=k))
         gaps.append(abs(r.impulse / rigid.impulse - 1))
         assert r.contact_duration < 10 * math.pi * math.sqrt(mass / k)
     # The gap falls like 1/k_c, the square of the contact time relative to the beam's
     # periods (measured 6.8e-4, 6.8e-6, 6.8e-8).
     assert gaps[2] < 1e-6 and gaps[1] < 0.02 * gaps[0] and gaps[2] < 0.02 * gaps[1]
-    r = strike(sol, location, mass, e, time=0.0, impact="contact", contact_stiffness=1e10)
+    r = strike(sol, location, mass, e, time=0.0,
+               impact=ImpactModel("contact", contact_stiffness=1e10))
     assert r.max_tip_deflection == pytest.approx(rigid.max_tip_deflection, rel=1e-6)
 
 
@@ -179,7 +182,7 @@ def test_elastic_contact_conserves_energy_relative_to_the_rigid_point():
     # the particle's kinetic energy relative to the rigid point motion before contact is
     # the beam's vibration energy plus the particle's relative kinetic energy after.
     sol = rotating_solution(PAPER_BEAM, 10, 5.0)
-    r = strike(sol, 3.7, 0.2, 1.0, impact="contact", contact_stiffness=2e5)
+    r = strike(sol, 3.7, 0.2, 1.0, impact=ImpactModel("contact", contact_stiffness=2e5))
     v0 = 0.0 - 5.0 * 3.7
     v1 = r.particle_velocity - 5.0 * 3.7
     assert 0.5 * 0.2 * v0**2 == pytest.approx(0.5 * 0.2 * v1**2 + r.energy, rel=1e-11)
@@ -204,8 +207,8 @@ def test_no_approach_no_contact_and_refusals():
     with pytest.raises(ValueError, match=r"restitution must be in \[0.001, 1\]"):
         strike_many(sol, 5.0, 0.1, 0.0, impact="contact")
     with pytest.raises(ValueError, match=r"contact_stiffness must be > 0 \[N/m\]"):
-        strike_many(sol, 5.0, 0.1, 0.5, impact="contact", contact_stiffness=-1.0)
-    with pytest.raises(ValueError, match="impact must be one of restitution, contact"):
+        ImpactModel("contact", contact_stiffness=-1.0)
+    with pytest.raises(ValueError, match="impact must be one of restitution, contact, pulse"):
         strike_many(sol, 5.0, 0.1, 0.5, impact="spring")
 
 
@@ -241,7 +244,7 @@ def test_contact_campaign_rows_equal_single_strikes(tmp_path):
     sol = rotating_solution(Beam(), 5, 5.0)
     for row in df.itertuples():
         r = strike(sol, row.location, row.mass, row.restitution, time=0.0, window=0.5,
-                   impact="contact", contact_stiffness=2e5)
+                   impact=ImpactModel("contact", contact_stiffness=2e5))
         assert row.impulse == r.impulse and row.contact_duration == r.contact_duration
         assert row.max_tip_deflection == r.max_tip_deflection
     assert (df["contact_duration"] > 0).all()

@@ -45,7 +45,8 @@ def test_valid_scene():
     assert s.text == text
     assert s.digest == hashlib.sha256(text.encode()).hexdigest()
     assert (s.beam.length, s.beam.hub_radius, s.beam.rho) == (5.0, 0.5, 1.2)
-    assert (s.modes, s.direction, s.impact, s.peak_rtol) == (3, "chordwise", "restitution", 1e-7)
+    assert (s.modes, s.direction, s.impact.kind, s.peak_rtol) == (3, "chordwise", "restitution",
+                                                               1e-7)
     assert (s.window, s.count, s.seed, s.particle_velocity) == (0.5, 2000, 11, -1.5)
     d = s.distributions
     assert d["omega"].dist == "constant" and d["omega"].p == {"value": 5.0}

@@ -386,7 +386,7 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
         kernel(scene.peak_rtol, m=10, solution=s_n)          # tables for this n are new
         t_n, r = _timed(lambda s_n=s_n: kernel(scene.peak_rtol, m=m, solution=s_n),
                         size["repeats"])
-        row = {"modes": n, "impact": scene.impact, "us_per_strike": 1e6 * t_n / m,
+        row = {"modes": n, "impact": scene.impact.kind, "us_per_strike": 1e6 * t_n / m,
                "fastest_hz": float(s_n.frequencies_hz[-1])}
         for key in ("impulse", "max_tip_deflection", "max_root_moment"):
             row[f"median_{key}"] = float(np.median(r[key]))

@@ -62,8 +62,7 @@ def compute_rows(scene, seed, start, stop):
         r = strike_many(_solution(scene, omega), p["location"][idx], p["mass"][idx],
                         p["restitution"][idx], scene.particle_velocity, window=scene.window,
                         peak_rtol=scene.peak_rtol, peaks=scene.peaks,
-                        linear_limit=scene.linear_limit, impact=scene.impact,
-                        contact_stiffness=scene.contact_stiffness)
+                        linear_limit=scene.linear_limit, impact=scene.impact)
         r["time_of_max"] = p["time"][idx] + r.pop("time_of_max_tip")
         r["time_of_max_root_moment"] = p["time"][idx] + r.pop("time_of_max_root")
         for c in scene.columns:
@@ -82,9 +81,7 @@ def arrow_schema(scene, seed, strikes):
         fields.append(pa.field(name, pa.from_numpy_dtype(np.dtype(col.dtype)), nullable=False,
                                metadata={"unit": col.unit, "description": col.description}))
     omega = scene.distributions["omega"]
-    modal = {"modes": scene.modes, "direction": scene.direction, "impact": scene.impact,
-             **({"contact_stiffness": scene.contact_stiffness} if scene.impact == "contact"
-                else {}),
+    modal = {"modes": scene.modes, "direction": scene.direction, **scene.impact.describe(),
              "omega": omega.describe()}
     if omega.is_constant:
         modal["frequencies_hz"] = _solution(scene, omega.p["value"]).frequencies_hz.tolist()

@@ -71,11 +71,17 @@ def build_parser():
     p.add_argument("--peak-rtol", type=float, default=1e-6,
                    help="relative tolerance of the maxima, in [1e-12, 0.1] (default 1e-6)")
     p.add_argument("--impact", default="restitution", choices=validation.IMPACT_MODELS,
-                   help="impact model: the paper's rigid impact, or a contact spring and "
-                        "dashpot that converges in modes (default restitution)")
+                   help="impact model: the paper's rigid impact, a contact spring and "
+                        "dashpot, or a soft-body force pulse (default restitution; the "
+                        "last two converge in modes)")
     p.add_argument("--contact-stiffness", type=float,
                    default=validation.DEFAULT_CONTACT_STIFFNESS,
                    help="contact spring k_c [N/m] of --impact contact (> 0, default 1e5)")
+    p.add_argument("--pulse-shape", default="half-sine", choices=("rect", "half-sine"),
+                   help="force pulse of --impact pulse (default half-sine)")
+    p.add_argument("--pulse-duration", type=float, default=None,
+                   help="pulse duration [s] (> 0; default: the length of a substitute bird "
+                        "of the given mass over the approach speed)")
     p.add_argument("--linear-limit", type=float, default=validation.DEFAULT_LINEAR_LIMIT,
                    help="warn when the max tip deflection exceeds this fraction of L, in "
                         "(0, 1] (default 0.1)")
@@ -146,18 +152,21 @@ def _cmd_modes(args):
 
 
 def _cmd_strike(args):
+    from .impact_model import ImpactModel
     from .outputs import COLUMNS, STRIKE_JSON_KEYS
     from .rotating import rotating_solution
     from .strike import strike
 
     beam = _beam(args)
+    impact = ImpactModel(args.impact, contact_stiffness=args.contact_stiffness,
+                         pulse_shape=args.pulse_shape, pulse_duration=args.pulse_duration)
     sol = rotating_solution(beam, args.modes, args.omega, args.direction)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         r = strike(sol, args.location, args.mass, args.restitution, time=args.time,
                    window=args.window, particle_velocity=args.particle_velocity,
                    peak_rtol=args.peak_rtol, linear_limit=args.linear_limit,
-                   impact=args.impact, contact_stiffness=args.contact_stiffness)
+                   impact=impact)
     for w in caught:
         print(f"bladestrike: warning: {w.message}", file=sys.stderr)
     values = {"frequencies_hz": sol.frequencies_hz.tolist(), "beam_velocity": r.beam_velocity,
@@ -171,7 +180,9 @@ def _cmd_strike(args):
     print(f"strike on a {args.direction} beam, {args.modes} modes, omega = {args.omega:g} rad/s, "
           f"{args.impact} impact"
           + (f" (k_c = {args.contact_stiffness:g} N/m, contact {r.contact_duration:.6g} s)"
-             if args.impact == "contact" else "") + ": "
+             if args.impact == "contact" else "")
+          + (f" ({args.pulse_shape} pulse of {r.contact_duration:.6g} s)"
+             if args.impact == "pulse" else "") + ": "
           f"a = {args.location:g} m, m = {args.mass:g} kg, e = {args.restitution:g}, "
           f"t_I = {args.time:g} s, window {args.window:g} s")
     print(f"  {'frequencies [Hz]':22s} " + " ".join(f"{v:.6g}" for v in values["frequencies_hz"]))

@@ -59,6 +59,7 @@ from numba import prange
 from ._jit import inline_kernel, kernel, parallel_kernel
 from .contact import contact_phase
 from .impact import contact_damping_ratio, restitution_impulse
+from .pulse import projectile_length, pulse_phase
 from .modes import eval_phi_at
 
 #: Grid intervals per period of the fastest mode.
@@ -103,6 +104,7 @@ N_COLUMNS = 9
 #: Impact model codes of strike_batch's ``impact`` argument.
 IMPACT_RESTITUTION = 0
 IMPACT_CONTACT = 1
+IMPACT_PULSE = 2
 
 
 @inline_kernel
@@ -702,9 +704,12 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
     model : ndarray, shape (4,)
         (omega [rad/s], hub radius [m], length [m], rigid factor): the rigid
         impact-point speed is rigid_factor * omega * (r + a) (1 chordwise, 0 flapwise).
-    impact : ndarray, shape (2,)
-        (model code, contact stiffness k_c [N/m]): IMPACT_RESTITUTION (the paper's rigid
-        impact) or IMPACT_CONTACT (:mod:`bladestrike.contact`).
+    impact : ndarray, shape (6,)
+        (model code, contact stiffness k_c [N/m], pulse shape (0 rect, 1 half-sine), pulse
+        duration [s] (0: from the projectile length), projectile density [kg/m^3],
+        projectile length/diameter): IMPACT_RESTITUTION (the paper's rigid impact),
+        IMPACT_CONTACT (:mod:`bladestrike.contact`) or IMPACT_PULSE
+        (:mod:`bladestrike.pulse`).
     vectors : ndarray, shape (n, n)
         M-orthonormal rotating modes V.
     mass_matrix : ndarray, shape (n, n)
@@ -742,6 +747,7 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
     freq = outputs[0]
     code = int(impact[0])
     stiffness = impact[1]
+    pulse_shape = int(impact[2])
     tables, grid, rot, half, split = peak_tables(freq, duration)
     blocks = (count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK
     for blk in prange(blocks):
@@ -776,6 +782,8 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
             vm = strikes[3, i]
             t_end = 0.0
             contact_max[:, :] = 0.0
+            impulse = 0.0
+            particle_after = vm
             if code == IMPACT_CONTACT and approach > vm:
                 zeta = contact_damping_ratio(strikes[2, i])
                 ydot0 = vm - rigid * omega * (hub + location)
@@ -784,17 +792,27 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
                     etadot0, ydot0, outputs[1:], duration, after, contact_max)
                 impulse = mass * (ydot_end - ydot0)
                 particle_after = vm + impulse / mass
-                # The free response from t_end, extended back to the start of contact.
+            elif code == IMPACT_PULSE and approach > vm:
+                relative = approach - vm
+                impulse = mass * (1.0 + strikes[2, i]) * relative
+                particle_after = vm + (1.0 + strikes[2, i]) * relative
+                width = impact[3]
+                if width <= 0.0:
+                    width = projectile_length(mass, impact[4], impact[5]) / relative
+                t_end = pulse_phase(freq, p, pulse_shape, width, impulse, eta0, etadot0,
+                                    outputs[1:], duration, after, contact_max)
+            elif code == IMPACT_RESTITUTION:
+                impulse, particle_after = restitution_impulse(
+                    approach, vm, mass, strikes[2, i], inverse_mass)
+                for k in range(n):
+                    etadot0[k] -= impulse * p[k]
+            if t_end > 0.0:
+                # The free response from t_end, extended back to the start of the impact.
                 for k in range(n):
                     cs = math.cos(freq[k] * t_end)
                     sn = math.sin(freq[k] * t_end)
                     eta0[k] = after[0, k] * cs - after[1, k] / freq[k] * sn
                     etadot0[k] = after[0, k] * freq[k] * sn + after[1, k] * cs
-            else:
-                impulse, particle_after = restitution_impulse(
-                    approach, vm, mass, strikes[2, i], inverse_mass)
-                for k in range(n):
-                    etadot0[k] -= impulse * p[k]
             energy = 0.0
             for k in range(n):
                 energy += 0.5 * (etadot0[k] * etadot0[k] + freq[k] * freq[k] * eta0[k] * eta0[k])

@@ -36,7 +36,7 @@ COLUMNS = {c.name: c for c in (
            "maximum of |root bending moment| over the window"),
     Column("time_of_max_root_moment", "float64", "s", "absolute time of max_root_moment"),
     Column("contact_duration", "float64", "s",
-           "duration of the contact phase (contact model; 0 for the rigid impact)"),
+           "duration of the contact phase or force pulse (0 for the rigid impact)"),
     Column("linear_validity_exceeded", "bool", "1",
            "max_tip_deflection exceeds the linear-validity limit ([model].linear_limit "
            "times L, default 10 % of L): the small-deflection model is not valid"),

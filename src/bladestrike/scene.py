@@ -3,8 +3,10 @@
 TOML schema (every key optional unless marked; unknown keys are refused):
 
     [beam]     length, E, I, rho, hub_radius        default: the paper's Table 1
-    [model]    modes (7), direction ("chordwise"), impact ("restitution" | "contact"),
-               contact_stiffness (1e5 N/m, contact model), peak_rtol (1e-6),
+    [model]    modes (7), direction ("chordwise"), impact ("restitution" | "contact" |
+               "pulse"), contact_stiffness (1e5 N/m), pulse_shape ("rect" | "half-sine"),
+               pulse_duration [s] (default: projectile length / approach speed),
+               projectile_density (950 kg/m^3), projectile_aspect (2), peak_rtol (1e-6),
                linear_limit (0.1: fraction of L above which a strike is flagged)
     [rotor]    omega                                 number [rad/s] or a distribution (required)
     [window]   duration                              [s] observed after each strike (required)
@@ -23,7 +25,7 @@ from pathlib import Path
 
 from . import validation
 from .beam import Beam
-from .impact import CONTACT_MIN_RESTITUTION
+from .impact_model import ImpactModel
 from .outputs import COLUMNS
 from .rotating import check_speed_range
 from .sampling import parse_distribution
@@ -38,12 +40,20 @@ OUTPUTS = {
 
 _SECTIONS = {
     "beam": ("length", "E", "I", "rho", "hub_radius"),
-    "model": ("modes", "direction", "impact", "contact_stiffness", "peak_rtol", "linear_limit"),
+    "model": ("modes", "direction", "impact", "contact_stiffness", "pulse_shape",
+              "pulse_duration", "projectile_density", "projectile_aspect", "peak_rtol",
+              "linear_limit"),
     "rotor": ("omega",),
     "window": ("duration",),
     "strikes": ("count", "seed", "time", "location", "mass", "restitution", "particle_velocity"),
     "outputs": ("columns",),
 }
+
+#: [model] keys of the impact model and the ImpactModel fields they set.
+_IMPACT_KEYS = {"impact": "kind", "contact_stiffness": "contact_stiffness",
+                "pulse_shape": "pulse_shape", "pulse_duration": "pulse_duration",
+                "projectile_density": "projectile_density",
+                "projectile_aspect": "projectile_aspect"}
 
 #: Largest campaign accepted (strike ids are int64; this keeps memory per chunk sane).
 MAX_STRIKES = 10**12
@@ -57,8 +67,7 @@ class Scene:
     beam: Beam
     modes: int
     direction: str
-    impact: str
-    contact_stiffness: float
+    impact: ImpactModel
     peak_rtol: float
     linear_limit: float
     window: float
@@ -112,11 +121,9 @@ def parse_scene(text):
             model.get("linear_limit", validation.DEFAULT_LINEAR_LIMIT))
     direction = validation.choice("[model].direction", model.get("direction", "chordwise"),
                                   validation.DIRECTIONS)
-    impact = validation.choice("[model].impact", model.get("impact", "restitution"),
-                               validation.IMPACT_MODELS)
-    contact_stiffness = validation.positive(
-        "[model].contact_stiffness",
-        model.get("contact_stiffness", validation.DEFAULT_CONTACT_STIFFNESS), "N/m")
+    with validation.section("[model]"):
+        impact = ImpactModel(**{_IMPACT_KEYS[k]: v for k, v in model.items()
+                                if k in _IMPACT_KEYS})
     for sec_name, key in (("rotor", "omega"), ("window", "duration"), ("strikes", "count"),
                           ("strikes", "seed"), ("outputs", "columns")):
         if key not in sec[sec_name]:
@@ -135,8 +142,7 @@ def parse_scene(text):
         "location": parse_distribution("[strikes].location", st["location"], 0.0, L),
         "mass": parse_distribution("[strikes].mass", st["mass"], 0.0, inf, low_open=True),
         "restitution": parse_distribution("[strikes].restitution", st["restitution"],
-                                          CONTACT_MIN_RESTITUTION if impact == "contact"
-                                          else 0.0, 1.0),
+                                          impact.min_restitution, 1.0),
         "omega": parse_distribution("[rotor].omega", sec["rotor"]["omega"], 0.0, inf),
     }
     with validation.section("[rotor].omega"):
@@ -151,7 +157,7 @@ def parse_scene(text):
     if len(set(cols)) != len(cols):
         raise ValueError("[outputs].columns lists a column twice")
     assert all(c in COLUMNS for c in OUTPUTS)
-    return Scene(text, beam, modes, direction, impact, contact_stiffness, peak_rtol, linear_limit,
+    return Scene(text, beam, modes, direction, impact, peak_rtol, linear_limit,
                  window, count, seed,
                  particle_velocity, dists, tuple(cols))
 

@@ -12,8 +12,10 @@ import numpy as np
 
 from . import kernel, validation
 from .contact import contact_series
-from .impact import CONTACT_MIN_RESTITUTION, contact_damping_ratio
+from .impact import contact_damping_ratio
+from .impact_model import ImpactModel
 from .modes import mode_shapes, mode_table
+from .pulse import PULSE_SHAPES, projectile_length, pulse_series
 from .rotating import RotatingSolution
 
 #: Default peak-search relative tolerance (see :mod:`bladestrike.kernel`).
@@ -47,7 +49,7 @@ def _column(name, value, count, check):
 def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
                 window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
                 state=None, modal=False, linear_limit=validation.DEFAULT_LINEAR_LIMIT,
-                impact="restitution", contact_stiffness=validation.DEFAULT_CONTACT_STIFFNESS):
+                impact="restitution"):
     """Impact and response of a batch of strikes on one rotating beam.
 
     Parameters
@@ -76,12 +78,12 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         shape (N, 2, n): eta0, etadot0).
     linear_limit : float
         Linear-validity limit as a fraction of L, in (0, 1] (default 0.1).
-    impact : {"restitution", "contact"}
-        Impact model: the paper's rigid impact with coefficient of restitution e, or a
-        contact spring and dashpot (:mod:`bladestrike.contact`), whose dashpot gives the
-        particle the restitution e against a rigid target (e >= 1e-3).
-    contact_stiffness : float
-        Contact spring k_c [N/m], > 0 (contact model only; default 1e5).
+    impact : ImpactModel or {"restitution", "contact", "pulse"}
+        Impact model (:class:`bladestrike.impact_model.ImpactModel`; a name means its
+        default parameters): the paper's rigid impact with coefficient of restitution e;
+        a contact spring and dashpot whose dashpot gives the particle the restitution e
+        against a rigid target (e >= 1e-3); or a soft-body force pulse of impulse
+        m (1 + e) v.
 
     Returns
     -------
@@ -90,8 +92,9 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         time_of_max_tip (since impact), max_root_moment, time_of_max_root (since
         impact), contact_duration [s] (0 for the rigid impact)``, each shape (N,); with the
         tip peak also ``linear_validity_exceeded`` (bool, max_tip_deflection >
-        linear_limit * L). For the contact model, times count from the start of contact
-        and ``modal`` holds the free response after the contact extended back to its start.
+        linear_limit * L). For the contact and pulse models, times count from the start of
+        the impact and ``modal`` holds the free response after it, extended back to its
+        start.
     """
     if not isinstance(solution, RotatingSolution):
         raise ValueError(f"solution must be a RotatingSolution, got {type(solution).__name__}")
@@ -107,11 +110,9 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     strikes[0] = _column("location", location, count,
                          lambda nm, v: validation.in_range(nm, v, 0.0, L, "m"))
     strikes[1] = _column("mass", mass, count, lambda nm, v: validation.positive(nm, v, "kg"))
-    impact = validation.choice("impact", impact, validation.IMPACT_MODELS)
-    e_min = CONTACT_MIN_RESTITUTION if impact == "contact" else 0.0
-    strikes[2] = _column("restitution", restitution, count,
-                         lambda nm, v: validation.in_range(nm, v, e_min, 1.0))
-    contact_stiffness = validation.positive("contact_stiffness", contact_stiffness, "N/m")
+    impact = ImpactModel.of(impact)
+    strikes[2] = _column("restitution", restitution, count, lambda nm, v: validation.in_range(
+        nm, v, impact.min_restitution, 1.0))
     strikes[3] = _column("particle_velocity", particle_velocity, count, validation.finite)
     window = validation.positive("window", window, "s")
     peak_rtol = validation.peak_rtol(peak_rtol)
@@ -137,9 +138,7 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     want = np.array([p in peaks for p in PEAKS])
     out = np.empty((kernel.N_COLUMNS, count))
     modal_arr = np.empty((count if modal else 0, 2, n))
-    code = kernel.IMPACT_CONTACT if impact == "contact" else kernel.IMPACT_RESTITUTION
-    kernel.strike_batch(model, np.array([code, contact_stiffness]),
-                        np.ascontiguousarray(solution.vectors),
+    kernel.strike_batch(model, impact.array(), np.ascontiguousarray(solution.vectors),
                         np.ascontiguousarray(solution.quad.M), mode_table(n), outputs,
                         strikes, state_arr, peak_rtol, window, want, out, modal_arr)
     result = {
@@ -219,13 +218,12 @@ class StrikeResult:
     linear_validity_exceeded : bool
         ``max_tip_deflection > linear_limit * L``: the small-deflection model is not
         valid for this strike.
-    impact : str
+    impact : ImpactModel
         Impact model.
     contact_duration : float
-        Duration of the contact phase [s] (0 for the rigid impact).
-    contact : tuple or None
-        The contact phase's parameters (frequencies, p, m, k_c, c, pre-impact eta and
-        etadot, particle velocity relative to the rigid point) for its histories.
+        Duration of the contact phase or force pulse [s] (0 for the rigid impact).
+    phase : tuple or None
+        (kernel, arguments) evaluating the outputs during the contact phase or pulse.
     """
 
     solution: RotatingSolution
@@ -246,9 +244,9 @@ class StrikeResult:
     etadot0: np.ndarray
     linear_limit: float
     linear_validity_exceeded: bool
-    impact: str = "restitution"
+    impact: ImpactModel = ImpactModel()
     contact_duration: float = 0.0
-    contact: tuple = None
+    phase: tuple = None
 
     def _series(self, coef, t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -262,8 +260,9 @@ class StrikeResult:
         during = (tau >= 0.0) & ~free
         if during.any():
             part = np.empty((coef.shape[0], int(during.sum())))
-            contact_series(*self.contact, np.ascontiguousarray(coef, dtype=float),
-                           np.ascontiguousarray(tau[during]), part)
+            series, args = self.phase
+            series(*args, np.ascontiguousarray(coef, dtype=float),
+                   np.ascontiguousarray(tau[during]), part)
             out[:, during] = part
         return out
 
@@ -290,8 +289,7 @@ class StrikeResult:
 
 def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=DEFAULT_WINDOW,
            particle_velocity=0.0, state=None, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-           linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution",
-           contact_stiffness=validation.DEFAULT_CONTACT_STIFFNESS):
+           linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution"):
     """One strike on a rotating beam: impulse, energy, maxima and the free response.
 
     Parameters are those of :func:`strike_many` for a single strike, plus ``time``,
@@ -311,8 +309,8 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         state = np.asarray(state, dtype=float)[None]
     r = strike_many(solution, location, mass, restitution, particle_velocity, window=window,
                     peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True,
-                    linear_limit=linear_limit, impact=impact,
-                    contact_stiffness=contact_stiffness)
+                    linear_limit=linear_limit, impact=impact)
+    impact = ImpactModel.of(impact)
     exceeded = bool(r.get("linear_validity_exceeded", [False])[0])
     L = solution.beam.length
     if exceeded:
@@ -334,22 +332,32 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         eta0=r["modal"][0, 0].copy(), etadot0=r["modal"][0, 1].copy(),
         linear_limit=float(linear_limit), linear_validity_exceeded=exceeded, impact=impact,
         contact_duration=float(r["contact_duration"][0]),
-        contact=_contact_parameters(solution, location, mass, restitution, particle_velocity,
-                                    state, contact_stiffness) if impact == "contact" else None)
+        phase=_phase(solution, impact, location, mass, restitution, particle_velocity, state,
+                     r["impulse"][0]))
 
 
-def _contact_parameters(solution, location, mass, restitution, particle_velocity, state,
-                        stiffness):
-    # What contact_series needs to evaluate the contact phase of one strike.
+def _phase(solution, impact, location, mass, restitution, particle_velocity, state, impulse):
+    # The kernel and arguments that evaluate one strike's outputs during its contact phase
+    # or force pulse (None for the rigid impact, or when nothing touched the beam).
+    if impact.kind == "restitution" or impulse == 0.0:
+        return None
     n = solution.n
     p = mode_shapes(n, np.array([location / solution.beam.length]))[0][:, 0] @ solution.vectors
+    p = np.ascontiguousarray(p)
     if state is None:
         eta = np.zeros((2, n))
     else:
-        eta = solution.vectors.T @ solution.quad.M @ state[0].T
-        eta = np.ascontiguousarray(eta.T)
+        eta = np.ascontiguousarray((solution.vectors.T @ solution.quad.M @ state[0].T).T)
     rigid = solution.omega * (solution.beam.hub_radius + location) \
         if solution.direction == "chordwise" else 0.0
-    damping = 2.0 * contact_damping_ratio(float(restitution)) * np.sqrt(stiffness * mass)
-    return (solution.frequencies, np.ascontiguousarray(p), float(mass), float(stiffness),
-            float(damping), eta[0], eta[1], float(particle_velocity) - rigid)
+    freq = solution.frequencies
+    if impact.kind == "contact":
+        k = float(impact.contact_stiffness)
+        damping = 2.0 * contact_damping_ratio(float(restitution)) * np.sqrt(k * mass)
+        return contact_series, (freq, p, float(mass), k, float(damping), eta[0], eta[1],
+                                float(particle_velocity) - rigid)
+    relative = rigid + p @ eta[1] - particle_velocity
+    width = impact.pulse_duration or projectile_length(
+        float(mass), impact.projectile_density, impact.projectile_aspect) / relative
+    return pulse_series, (freq, p, PULSE_SHAPES.index(impact.pulse_shape), float(width),
+                          float(impulse), eta[0], eta[1])

@@ -14,9 +14,9 @@ import numpy as np
 #: ``flapwise`` is out of it and has no ``-omega^2 M`` softening term.
 DIRECTIONS = ("chordwise", "flapwise")
 
-#: Impact models: the paper's rigid restitution impact, and a contact spring and dashpot
-#: (:mod:`bladestrike.contact`).
-IMPACT_MODELS = ("restitution", "contact")
+#: Impact models (:mod:`bladestrike.impact_model`): the paper's rigid restitution impact,
+#: a contact spring and dashpot, a soft-body force pulse. The order is the kernel's code.
+IMPACT_MODELS = ("restitution", "contact", "pulse")
 
 #: Default contact stiffness k_c [N/m] of the contact model: a 0.1 kg particle then stays
 #: in contact for about 2.6 ms at the paper's tip (e = 1), and 40 and 80 modes agree to
