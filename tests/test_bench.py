@@ -106,3 +106,15 @@ columns = ["impulse"]
     assert main(["bench", "--scene", str(scene), "--out", str(tmp_path / "o")]) == 2
     assert "constant [rotor].omega" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_converging_models_table(quick):
+    rows = quick[0]["converging"]
+    for kind in ("contact", "pulse"):
+        mine = [r for r in rows if r["impact"] == kind]
+        assert [r["modes"] for r in mine][-1] == 80 and mine[-1]["err_impulse"] is None
+        errs = [r["err_max_tip_deflection"] for r in mine[:-1]]
+        assert errs == sorted(errs, reverse=True)          # more modes, closer to 80
+    # The pulse's impulse is prescribed, m (1 + e) v: the same for every mode count.
+    assert all(r["err_impulse"] == 0.0 for r in rows if r["impact"] == "pulse"
+               and r["err_impulse"] is not None)

@@ -21,6 +21,10 @@ Tables:
     1 to 40 modes: time per strike and the median relative change of the impulse and the
     two maxima from the previous row. The restitution model does not converge in modes
     (DESIGN.md section 2): the changes do not shrink.
+``converging``
+    The contact and pulse impact models at 5 to 40 modes: time per strike and the largest
+    relative difference of impulse and maxima from the 80-mode result (their convergence
+    error, which the mode count trades against run time).
 ``solve_ivp``
     scipy's RK45, DOP853 and Radau on the same equations M q'' + K q = 0 from the same
     post-impact state, maxima from their dense output: time and error.
@@ -35,6 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from .impact import CONTACT_MIN_RESTITUTION
+from .impact_model import ImpactModel
 from .modes import mode_shapes
 from .rotating import rotating_solution
 from .strike import strike_many
@@ -51,11 +57,17 @@ REFERENCE_SAMPLES = 64
 
 #: Sizes of a full run and of ``--quick`` (a check that everything works, in seconds).
 SIZES = {"full": {"strikes": 50_000, "reference": 2000, "numpy": 5000, "modes": 5000,
+                  "converging": 50,
                   "ivp": 3, "repeats": 3},
          "quick": {"strikes": 2000, "reference": 200, "numpy": 500, "modes": 300, "ivp": 1,
+                   "converging": 5,
                    "repeats": 1}}
 QUICK_TOLERANCES = (1e-2, 1e-4, 1e-6, 1e-8)
 QUICK_MODE_COUNTS = (1, 3, 7)
+#: Mode counts of the converging impact models, and the count they are measured against.
+CONVERGING_COUNTS = (5, 10, 20, 40)
+QUICK_CONVERGING_COUNTS = (5, 10)
+CONVERGENCE_REFERENCE = 80
 QUICK_IVP_RUNS = (("RK45", 1e-6), ("DOP853", 1e-9), ("Radau", 1e-3))
 
 
@@ -302,7 +314,8 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
     Returns
     -------
     dict
-        ``machine, scene, sizes, startup, tolerance, numpy, modes, solve_ivp, notes``.
+        ``machine, scene, sizes, startup, tolerance, numpy, modes, converging, solve_ivp,
+        notes``.
     """
     import numba
 
@@ -318,6 +331,7 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
     size["reference"] = min(size["reference"], size["strikes"])
     tolerances = QUICK_TOLERANCES if quick else TOLERANCES
     mode_counts = QUICK_MODE_COUNTS if quick else MODE_COUNTS
+    converging_counts = QUICK_CONVERGING_COUNTS if quick else CONVERGING_COUNTS
     ivp_runs = QUICK_IVP_RUNS if quick else IVP_RUNS
     assert max(mode_counts) <= MAX_MODES
     p = draw(scene.distributions, scene.seed, 0, size["strikes"])
@@ -386,7 +400,7 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
         kernel(scene.peak_rtol, m=10, solution=s_n)          # tables for this n are new
         t_n, r = _timed(lambda s_n=s_n: kernel(scene.peak_rtol, m=m, solution=s_n),
                         size["repeats"])
-        row = {"modes": n, "impact": scene.impact.kind, "us_per_strike": 1e6 * t_n / m,
+        row = {"modes": n, "impact": "restitution", "us_per_strike": 1e6 * t_n / m,
                "fastest_hz": float(s_n.frequencies_hz[-1])}
         for key in ("impulse", "max_tip_deflection", "max_root_moment"):
             row[f"median_{key}"] = float(np.median(r[key]))
@@ -394,6 +408,29 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
                 np.abs(r[key] - prev[key]) / np.abs(prev[key]))))
         modes.append(row)
         prev = r
+
+    say("converging impact models")
+    converging = []
+    m = size["converging"]
+    e_c = np.maximum(e[:m], CONTACT_MIN_RESTITUTION)
+    for kind in ("contact", "pulse"):
+        model = ImpactModel(kind)
+        runs = {}
+        for n in converging_counts + (CONVERGENCE_REFERENCE,):
+            s_n = rotating_solution(scene.beam, n, omega, scene.direction)
+            t_n, r = _timed(lambda s_n=s_n, model=model: strike_many(
+                s_n, loc[:m], mass[:m], e_c, pv, window=window, peak_rtol=scene.peak_rtol,
+                impact=model), 1)
+            runs[n] = (t_n, r)
+        ref = runs[CONVERGENCE_REFERENCE][1]
+        for n in converging_counts + (CONVERGENCE_REFERENCE,):
+            t_n, r = runs[n]
+            row = {"impact": kind, "modes": n, "us_per_strike": 1e6 * t_n / m}
+            for key in ("impulse", "max_tip_deflection", "max_root_moment"):
+                err = np.abs(r[key] - ref[key]) / np.abs(ref[key])
+                row[f"err_{key}"] = None if n == CONVERGENCE_REFERENCE else float(err.max())
+                row[f"median_{key}"] = float(np.median(r[key]))
+            converging.append(row)
 
     say("scipy solve_ivp")
     ivp = []
@@ -421,7 +458,8 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
     ]
     return {"machine": machine(), "scene": scene.text, "modes_of_scene": scene.modes,
             "omega": omega, "window": window, "sizes": size, "startup": startup,
-            "tolerance": tolerance, "numpy": numpy_rows, "modes": modes, "solve_ivp": ivp,
+            "tolerance": tolerance, "numpy": numpy_rows, "modes": modes,
+            "converging": converging, "solve_ivp": ivp,
             "notes": notes}
 
 
@@ -472,6 +510,21 @@ def format_tables(result):
                      f"{r['median_max_root_moment']:.4g} | {ch(r['change_max_root_moment'])} |")
     lines += ["", "The restitution model does not converge in the number of modes (DESIGN.md "
               "section 2): its changes measure a drift, not a convergence error.", "",
+              f"**Converging impact models** (defaults: contact k_c = 1e5 N/m, half-sine "
+              f"pulse of the substitute bird's duration; e raised to 1e-3 where the scene "
+              f"draws less, for the contact model; {size['converging']} strikes; error = "
+              f"largest relative difference from {CONVERGENCE_REFERENCE} modes)", "",
+              "| impact | modes | µs/strike | impulse error | max_tip_deflection error | "
+              "max_root_moment error |", "|---|---:|---:|---:|---:|---:|"]
+
+    def err(v):
+        return "(reference)" if v is None else f"{v:.1e}"
+
+    for r in result["converging"]:
+        lines.append(f"| {r['impact']} | {r['modes']} | {r['us_per_strike']:,.0f} | "
+                     f"{err(r['err_impulse'])} | {err(r['err_max_tip_deflection'])} | "
+                     f"{err(r['err_max_root_moment'])} |")
+    lines += ["",
               "**scipy solve_ivp** on M q'' + K q = 0 (maxima from the dense output)", "",
               "| method | rtol | µs/strike | rhs evaluations | max_tip_deflection error | "
               "max_root_moment error |", "|---|---:|---:|---:|---:|---:|"]
@@ -495,7 +548,7 @@ def plot_bench(result, path):
 
     from .atomic import atomic_path
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
     for ax, key, label in ((axes[0], "err_max_tip_deflection", "max_tip_deflection"),
                            (axes[1], "err_max_root_moment", "max_root_moment")):
         tol = result["tolerance"]
@@ -517,6 +570,23 @@ def plot_bench(result, path):
         ax.set_ylabel(f"max relative error of {label}")
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=7)
+    ax = axes[2]
+    for j, kind in enumerate(("contact", "pulse")):
+        rows = [r for r in result["converging"] if r["impact"] == kind and
+                r["err_impulse"] is not None]
+        for key, style in (("err_max_tip_deflection", "o-"), ("err_max_root_moment", "s--")):
+            ax.loglog([r["us_per_strike"] for r in rows],
+                      [max(r[key], ERROR_FLOOR) for r in rows], style, color=f"C{5 + j}",
+                      label=f"{kind}: {key[4:]}")
+        for r in rows:
+            ax.annotate(f"{r['modes']}", (r["us_per_strike"], max(r["err_max_tip_deflection"],
+                                                                   ERROR_FLOOR)),
+                        fontsize=7, textcoords="offset points", xytext=(3, 3))
+    ax.set_xlabel("time per strike [µs] (all threads)")
+    ax.set_ylabel(f"relative difference from {CONVERGENCE_REFERENCE} modes")
+    ax.set_title("converging impact models: modes against run time", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
     mc = result["machine"]
     fig.suptitle(f"error against run time: {result['modes_of_scene']} modes, omega = "
                  f"{result['omega']:g} rad/s, {result['window']:g} s window ({mc['date']}, "
