@@ -3,7 +3,7 @@
 Model. A soft projectile does not bounce off the blade like a rigid particle: it flows
 against it ("squash-up") for about the time its own length takes to pass the contact
 point at the relative velocity, T = l / v (Wilbeck, "Impact behavior of low strength
-projectiles", AFML-TR-77-134, 1978; Barber, Taylor & Wilbeck, AFFDL-TR-78-86, 1978; the
+projectiles", AFML-TR-77-134, 1977; Barber, Taylor & Wilbeck, AFFDL-TR-77-60, 1978; the
 review of Heimbs, Computers & Structures 89 (2011) 2093-2112). The force on the beam at x = a
 is prescribed:
 
@@ -22,7 +22,7 @@ integral in closed form (written without cancellation near Omega = pi / T):
 added to the free response of the pre-impact state. After T the beam vibrates freely.
 The projectile's length, unless a duration is given, is that of the usual substitute bird:
 a cylinder of length twice its diameter and density 950 kg/m^3 (gelatine with 10 %
-porosity; Heimbs 2011, section 3), l = 2 (2 m / (pi rho_b))^(1/3).
+porosity, as reviewed by Heimbs 2011), l = 2 (2 m / (pi rho_b))^(1/3).
 
 The maxima of the outputs during the pulse are taken on a grid of SAMPLES_PER_PERIOD steps per
 period of the fastest of the modes and the pulse, and refined by golden-section search
