@@ -190,14 +190,17 @@ def test_elastic_contact_conserves_energy_relative_to_the_rigid_point():
 
 def test_contact_model_converges_in_modes():
     # The paper's case (omega = 5 rad/s, a = 5 m, m = 0.1 kg, e = 1) at the default
-    # k_c = 1e5 N/m: 40 and 80 modes agree to 1e-3 (measured 3e-4), where the restitution
-    # model's impulse falls by 50 % between the same mode counts.
-    out = {}
-    for n in (40, 80):
-        sol = rotating_solution(PAPER_BEAM, n, 5.0)
-        out[n] = strike_many(sol, 5.0, 0.1, 1.0, impact="contact")
-    for key in ("impulse", "max_tip_deflection", "max_root_moment"):
-        assert out[80][key][0] == pytest.approx(out[40][key][0], rel=1e-3)
+    # k_c = 1e5 N/m: 40 and 80 modes agree to 1e-3 (measured 2.9e-4, 2.7e-4, 2.7e-4), where
+    # the restitution model's impulse falls by 42 % between the same mode counts. With a
+    # dashpot (e = 0.5) the force jumps to c v at first touch: impulse and tip still agree
+    # to 1e-3 (measured 6.4e-4), the root moment, which weighs the high modes that the step
+    # excites, only to 1e-2 (measured 8.2e-3).
+    sols = {n: rotating_solution(PAPER_BEAM, n, 5.0) for n in (40, 80)}
+    for e, root_tol in ((1.0, 1e-3), (0.5, 1e-2)):
+        r40, r80 = (strike_many(sols[n], 5.0, 0.1, e, impact="contact") for n in (40, 80))
+        for key, tol in (("impulse", 1e-3), ("max_tip_deflection", 1e-3),
+                         ("max_root_moment", root_tol)):
+            assert r80[key][0] == pytest.approx(r40[key][0], rel=tol)
 
 
 def test_no_approach_no_contact_and_refusals():

@@ -68,6 +68,10 @@ QUICK_MODE_COUNTS = (1, 3, 7)
 CONVERGING_COUNTS = (5, 10, 20, 40)
 QUICK_CONVERGING_COUNTS = (5, 10)
 CONVERGENCE_REFERENCE = 80
+#: Strikes with e at least this have a lightly damped contact (damping ratio < 0.26),
+#: for which the contact model converges in modes; heavier dashpots end the contact
+#: early on the high modes' motion and do not converge (README, "Impact models").
+LIGHT_DAMPING_RESTITUTION = 0.5
 QUICK_IVP_RUNS = (("RK45", 1e-6), ("DOP853", 1e-9), ("Radau", 1e-3))
 
 
@@ -426,9 +430,13 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
         for n in converging_counts + (CONVERGENCE_REFERENCE,):
             t_n, r = runs[n]
             row = {"impact": kind, "modes": n, "us_per_strike": 1e6 * t_n / m}
+            light = e_c >= LIGHT_DAMPING_RESTITUTION
             for key in ("impulse", "max_tip_deflection", "max_root_moment"):
                 err = np.abs(r[key] - ref[key]) / np.abs(ref[key])
-                row[f"err_{key}"] = None if n == CONVERGENCE_REFERENCE else float(err.max())
+                last = n == CONVERGENCE_REFERENCE
+                row[f"err_{key}"] = None if last else float(err.max())
+                row[f"err_{key}_light"] = None if last or not light.any() else float(
+                    err[light].max())
                 row[f"median_{key}"] = float(np.median(r[key]))
             converging.append(row)
 
@@ -455,6 +463,9 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
         "falling; the 'change' columns measure that drift, not a convergence error",
         "numpy and solve_ivp run on one thread (numpy's BLAS may use more); compare them "
         "with the kernel's 1-thread column",
+        "the contact model converges in modes for lightly damped contacts (e >= 0.5 here); "
+        "a heavy dashpot (e below about 0.2) transmits the high modes' motion of the struck "
+        "point, the force touches zero early, and the impulse keeps drifting with n",
     ]
     return {"machine": machine(), "scene": scene.text, "modes_of_scene": scene.modes,
             "omega": omega, "window": window, "sizes": size, "startup": startup,
@@ -515,15 +526,18 @@ def format_tables(result):
               f"draws less, for the contact model; {size['converging']} strikes; error = "
               f"largest relative difference from {CONVERGENCE_REFERENCE} modes)", "",
               "| impact | modes | µs/strike | impulse error | max_tip_deflection error | "
-              "max_root_moment error |", "|---|---:|---:|---:|---:|---:|"]
+              "max_root_moment error | the same three, strikes with e >= "
+              f"{LIGHT_DAMPING_RESTITUTION:g} |", "|---|---:|---:|---:|---:|---:|---|"]
 
     def err(v):
         return "(reference)" if v is None else f"{v:.1e}"
 
     for r in result["converging"]:
+        light = " / ".join(err(r[f"err_{key}_light"]) for key in
+                           ("impulse", "max_tip_deflection", "max_root_moment"))
         lines.append(f"| {r['impact']} | {r['modes']} | {r['us_per_strike']:,.0f} | "
                      f"{err(r['err_impulse'])} | {err(r['err_max_tip_deflection'])} | "
-                     f"{err(r['err_max_root_moment'])} |")
+                     f"{err(r['err_max_root_moment'])} | {light} |")
     lines += ["",
               "**scipy solve_ivp** on M q'' + K q = 0 (maxima from the dense output)", "",
               "| method | rtol | µs/strike | rhs evaluations | max_tip_deflection error | "
