@@ -585,17 +585,21 @@ def plot_bench(result, path):
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=7)
     ax = axes[2]
-    for j, kind in enumerate(("contact", "pulse")):
+    # The contact model's errors over its lightly damped strikes: heavily damped contacts
+    # do not converge in modes (see the notes).
+    for j, (kind, suffix, label) in enumerate((
+            ("contact", "_light", f"contact (e >= {LIGHT_DAMPING_RESTITUTION:g})"),
+            ("pulse", "", "pulse"))):
         rows = [r for r in result["converging"] if r["impact"] == kind and
-                r["err_impulse"] is not None]
-        for key, style in (("err_max_tip_deflection", "o-"), ("err_max_root_moment", "s--")):
+                r[f"err_impulse{suffix}"] is not None]
+        for key, style in (("max_tip_deflection", "o-"), ("max_root_moment", "s--")):
             ax.loglog([r["us_per_strike"] for r in rows],
-                      [max(r[key], ERROR_FLOOR) for r in rows], style, color=f"C{5 + j}",
-                      label=f"{kind}: {key[4:]}")
+                      [max(r[f"err_{key}{suffix}"], ERROR_FLOOR) for r in rows], style,
+                      color=f"C{5 + j}", label=f"{label}: {key}")
         for r in rows:
-            ax.annotate(f"{r['modes']}", (r["us_per_strike"], max(r["err_max_tip_deflection"],
-                                                                   ERROR_FLOOR)),
-                        fontsize=7, textcoords="offset points", xytext=(3, 3))
+            ax.annotate(f"{r['modes']}", (r["us_per_strike"], max(
+                r[f"err_max_tip_deflection{suffix}"], ERROR_FLOOR)), fontsize=7,
+                textcoords="offset points", xytext=(3, 3))
     ax.set_xlabel("time per strike [µs] (all threads)")
     ax.set_ylabel(f"relative difference from {CONVERGENCE_REFERENCE} modes")
     ax.set_title("converging impact models: modes against run time", fontsize=9)
