@@ -176,3 +176,39 @@ columns = ["impulse", "contact_duration"]
     assert scene.impact == ImpactModel("pulse", pulse_shape="rect", pulse_duration=0.002)
     with pytest.raises(ValueError, match=r"\[model\]\.pulse_shape must be one of rect"):
         parse_scene(text.format(shape="square"))
+
+
+@pytest.mark.parametrize("flags,message", [
+    (["--impact", "contact", "--restitution", "0"], "restitution must be in [0.001, 1]"),
+    (["--impact", "contact", "--contact-stiffness", "0"], "contact_stiffness must be > 0"),
+    (["--impact", "pulse", "--pulse-duration", "-1"], "pulse_duration must be > 0 [s]"),
+])
+def test_cli_refuses_bad_impact_parameters(capsys, flags, message):
+    from bladestrike.cli import main
+
+    base = ["strike", "--omega", "5", "--location", "5", "--mass", "0.1"]
+    if "--restitution" not in flags:
+        base += ["--restitution", "0.5"]
+    assert main(base + flags) == 2
+    out, err = capsys.readouterr()
+    assert message in err and out == ""
+
+
+def test_cli_refuses_an_unknown_impact_model(capsys):
+    from bladestrike.cli import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["strike", "--omega", "5", "--location", "5", "--mass", "0.1",
+              "--restitution", "0.5", "--impact", "spring"])
+    assert info.value.code == 2
+    assert "invalid choice: 'spring'" in capsys.readouterr().err
+
+
+def test_cli_pulse_strike_prints_its_duration(capsys):
+    from bladestrike.cli import main
+
+    assert main(["strike", "--omega", "5", "--location", "5", "--mass", "0.1",
+                 "--restitution", "0", "--impact", "pulse", "--pulse-shape", "rect"]) == 0
+    out = capsys.readouterr().out
+    # Default duration: the 0.1 kg substitute bird's length (81 mm) over 25 m/s.
+    assert "rect pulse of 0.00324944 s" in out
