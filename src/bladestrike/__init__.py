@@ -7,7 +7,10 @@ kernel -> results):
     modes       cantilever roots and stable eigenfunctions with derivatives
     quadrature  modal integrals, computed once per (beam, n) and cached
     rotating    eigen-solution at a hub speed: frequencies and M-orthonormal modes
-    impact      impact models (restitution): impulse and particle velocity
+    impact      rigid impact (restitution) and the contact dashpot's restitution law
+    impact_model  ImpactModel: the validated choice and parameters of an impact model
+    contact     numba kernels of the contact-spring impact (closed-form contact phase)
+    pulse       numba kernels of the soft-body force pulse (closed-form Duhamel)
     kernel      numba kernels: closed-form modal superposition, certified peak search
     strike      Python API of strikes: validate, allocate, call kernels, wrap results
     outputs     every output quantity declared once (name, dtype, unit, meaning)
@@ -16,6 +19,8 @@ kernel -> results):
     scene       campaign scene files (TOML): validation
     sampling    seeded, block-reproducible random strike parameters
     campaign    the campaign driver: resumable, atomic Parquet chunks
+    store       campaign directories: local paths or pyarrow.fs URLs, atomic writes
+    distributed campaign chunks as tasks on a Dask cluster
     summary     campaign statistics and exceedance probabilities
     paper       reproduction of the reference paper's figures
     bench       error against run time of the kernel, the mode count and solve_ivp

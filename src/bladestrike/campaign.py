@@ -19,16 +19,14 @@ import math
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
-
 import numpy as np
 
 from . import __version__
-from .atomic import atomic_path
 from .outputs import COLUMNS
 from .rotating import rotating_solution
 from .sampling import BLOCK, draw
 from .scene import seed_value, strike_count
+from .store import Store
 from .strike import strike_many
 
 #: Default strikes per chunk file (a multiple of the random block size).
@@ -123,14 +121,14 @@ class Progress:
 
 
 def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=False,
-                 progress=False):
+                 progress=False, scheduler=None, worker_threads=1):
     """Run (or resume) a campaign into the Parquet dataset directory ``out``.
 
     Parameters
     ----------
     scene : Scene
-    out : path
-        Output directory.
+    out : path or URL
+        Output directory: a local path or a URL that pyarrow.fs opens (:mod:`.store`).
     strikes, seed : int, optional
         Override the scene's strike count and seed.
     chunk_size : int, optional
@@ -139,21 +137,24 @@ def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=Fa
         Keep existing chunks of the same campaign and compute the missing ones.
     progress : bool
         Show progress on stderr when it is a terminal.
+    scheduler : str, optional
+        Run the chunks on a Dask cluster: a scheduler address, or ``local[:N]`` for a
+        LocalCluster of N worker processes (:mod:`bladestrike.distributed`).
+    worker_threads : int
+        Numba threads per Dask worker (default 1: one worker per core).
 
     Returns
     -------
     dict
-        ``strikes``, ``chunks``, ``computed`` (chunks computed now), ``seconds``.
+        ``strikes``, ``chunks``, ``computed`` (chunks computed now), ``seconds``, and with
+        a scheduler ``tasks`` (per chunk: worker pid, seconds, first task of its process).
     """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     strikes = strike_count("--strikes", scene.count if strikes is None else strikes)
     seed = seed_value("--seed", scene.seed if seed is None else seed)
-    out = Path(out)
+    store = Store(out)
     manifest = {"scene_sha256": scene.digest, "seed": seed, "strikes": strikes,
                 "columns": list(scene.columns), "version": __version__}
-    old = _existing_manifest(out, resume)
+    old = _existing_manifest(store, resume)
     if chunk_size is None:
         chunk_size = old["chunk_size"] if old else DEFAULT_CHUNK
     chunk_size = strike_count("--chunk-size", chunk_size)
@@ -165,38 +166,74 @@ def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=Fa
                                  f"is {value!r} (resume needs the same scene, seed, strikes and "
                                  f"chunk size)")
     schema = arrow_schema(scene, seed, strikes)  # validates the speed before anything is written
-    out.mkdir(parents=True, exist_ok=True)
+    if scheduler is not None:
+        from .distributed import parse_scheduler
+
+        parse_scheduler(scheduler)                # refused before anything is written
+    store.mkdir()
     if not old:
-        with atomic_path(out / MANIFEST) as tmp:
-            tmp.write_text(json.dumps(manifest, indent=2) + "\n")
-    for stale in out.glob(".part-*"):
-        stale.unlink()
+        store.write_text(MANIFEST, json.dumps(manifest, indent=2) + "\n")
+    for name in store.names():
+        if name.startswith(".part-"):
+            store.remove(name)
     chunks = -(-strikes // chunk_size)
-    todo = [c for c in range(chunks) if not _complete(out / chunk_name(c), c, chunk_size,
-                                                      strikes, pq)]
+    todo = [c for c in range(chunks)
+            if store.parquet_rows(chunk_name(c)) != _chunk_rows(c, chunk_size, strikes)]
     bar = Progress(strikes, progress)
-    done = strikes - sum(min(chunk_size, strikes - c * chunk_size) for c in todo)
+    done = strikes - sum(_chunk_rows(c, chunk_size, strikes) for c in todo)
     bar.update(done)
     t0 = time.perf_counter()
+    info = {}
+    if scheduler is None:
+        done = _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done)
+    else:
+        from .distributed import run_chunks
+
+        tasks = []
+
+        def report(result):
+            nonlocal done
+            done += result["rows"]
+            tasks.append(result)
+            bar.update(done)
+
+        run_chunks(scene.text, seed, strikes, chunk_size, store.url, todo, scheduler,
+                   worker_threads, report)
+        info["tasks"] = tasks
+    bar.update(done, final=True)
+    store.write_text(SUCCESS, "")
+    return {"strikes": strikes, "chunks": chunks, "computed": len(todo),
+            "seconds": time.perf_counter() - t0, **info}
+
+
+def _chunk_rows(index, chunk_size, strikes):
+    return min(chunk_size, strikes - index * chunk_size)
+
+
+def chunk_table(scene, seed, strikes, chunk_size, index, schema):
+    """The pyarrow Table of chunk ``index``: its strikes' inputs and requested outputs."""
+    import pyarrow as pa
+
+    start = index * chunk_size
+    cols = compute_rows(scene, seed, start, start + _chunk_rows(index, chunk_size, strikes))
+    return pa.Table.from_arrays([_arrow_column(cols[f.name], f.type) for f in schema],
+                                schema=schema)
+
+
+def _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done):
     # One writer thread: chunk c is compressed and written while chunk c + 1 is computed
     # (the kernels and pyarrow both release the GIL). At most one write is pending.
     with ThreadPoolExecutor(max_workers=1) as writer:
         pending = None
         for c in todo:
-            start, stop = c * chunk_size, min(strikes, (c + 1) * chunk_size)
-            cols = compute_rows(scene, seed, start, stop)
-            table = pa.Table.from_arrays([_arrow_column(cols[f.name], f.type) for f in schema],
-                                         schema=schema)
+            table = chunk_table(scene, seed, strikes, chunk_size, c, schema)
             if pending is not None:
                 done += pending.result()
                 bar.update(done)
-            pending = writer.submit(_write_chunk, table, out / chunk_name(c), stop - start)
+            pending = writer.submit(write_chunk, store, table, c)
         if pending is not None:
             done += pending.result()
-    bar.update(done, final=True)
-    (out / SUCCESS).touch()
-    return {"strikes": strikes, "chunks": chunks, "computed": len(todo),
-            "seconds": time.perf_counter() - t0}
+    return done
 
 
 def _arrow_column(values, arrow_type):
@@ -212,62 +249,52 @@ def _arrow_column(values, arrow_type):
     return pa.Array.from_buffers(arrow_type, len(data), [None, pa.py_buffer(data)])
 
 
-def _write_chunk(table, path, rows):
-    import pyarrow.parquet as pq
-
+def write_chunk(store, table, index):
+    """Write chunk ``index`` atomically; returns its number of rows."""
     # No dictionary encoding: every value of a Monte Carlo column is distinct, so the
     # dictionary attempt only costs time (it made writing 3.5x slower) and space. Snappy
     # writes about 1.6x faster than zstd for 4 % larger files of these random doubles.
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp, compression="snappy", use_dictionary=False)
-    return rows
+    store.write_table(table, chunk_name(index), compression="snappy", use_dictionary=False)
+    return table.num_rows
 
 
-def _existing_manifest(out, resume):
-    if not out.exists():
+def _existing_manifest(store, resume):
+    kind = store.kind()
+    if kind == "missing":
         return None
-    if not out.is_dir():
-        raise ValueError(f"--out {out} exists and is not a directory")
-    path = out / MANIFEST
+    if kind != "directory":
+        raise ValueError(f"--out {store} exists and is not a directory")
+    names = store.names()
     if not resume:
-        if any(out.iterdir()):
-            raise ValueError(f"--out {out} exists and is not empty; pass --resume to continue "
+        if names:
+            raise ValueError(f"--out {store} exists and is not empty; pass --resume to continue "
                              f"that campaign, or choose another directory")
         return None
-    if not path.exists():
-        if any(out.iterdir()):
-            raise ValueError(f"cannot resume {out}: it has no {MANIFEST} (not a campaign)")
+    if MANIFEST not in names:
+        if names:
+            raise ValueError(f"cannot resume {store}: it has no {MANIFEST} (not a campaign)")
         return None
-    return json.loads(path.read_text())
-
-
-def _complete(path, index, chunk_size, strikes, pq):
-    if not path.exists():
-        return False
-    expected = min(chunk_size, strikes - index * chunk_size)
-    try:
-        return pq.read_metadata(path).num_rows == expected
-    except (OSError, ValueError):
-        return False
+    return json.loads(store.read_text(MANIFEST))
 
 
 def read_campaign(out):
-    """The rows of a campaign directory as a pandas DataFrame, sorted by strike_id."""
-    import pandas as pd
+    """The rows of a campaign directory (path or URL) as a pandas DataFrame, by strike_id."""
+    import pyarrow as pa
 
-    out = Path(out)
-    if not (out / MANIFEST).exists():
+    store = Store(out)
+    names = store.names()
+    if MANIFEST not in names:
         raise ValueError(f"{out} is not a campaign directory (no {MANIFEST})")
-    files = sorted(out.glob("part-*.parquet"))
+    files = [n for n in names if n.startswith("part-") and n.endswith(".parquet")]
     if not files:
         raise ValueError(f"{out} holds no chunk files yet")
-    df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
+    df = pa.concat_tables([store.read_table(f) for f in files]).to_pandas()
     return df.sort_values("strike_id", ignore_index=True)
 
 
 def is_complete(out):
-    return (Path(out) / SUCCESS).exists()
+    return Store(out).exists(SUCCESS)
 
 
-__all__ = ["run_campaign", "read_campaign", "compute_rows", "arrow_schema", "DEFAULT_CHUNK",
-           "is_complete"]
+__all__ = ["run_campaign", "read_campaign", "compute_rows", "arrow_schema", "chunk_table",
+           "write_chunk", "DEFAULT_CHUNK", "is_complete"]

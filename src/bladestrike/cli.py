@@ -99,6 +99,12 @@ def build_parser():
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted run in --out: keep its complete chunks")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the chunks on a Dask cluster: a scheduler address "
+                        "(tcp://host:8786), or local[:N] for a LocalCluster of N workers "
+                        "(needs pip install -e \".[distributed]\")")
+    p.add_argument("--worker-threads", type=int, default=1,
+                   help="numba threads per Dask worker (default 1: one worker per core)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("summary", help="statistics and exceedance probabilities of a campaign")
@@ -203,8 +209,11 @@ def _cmd_run(args):
     from .scene import load_scene
 
     scene = load_scene(args.scene)
+    if args.worker_threads < 1:
+        raise ValueError(f"--worker-threads must be an integer >= 1, got {args.worker_threads}")
     info = run_campaign(scene, args.out, strikes=args.strikes, seed=args.seed,
-                        chunk_size=args.chunk_size, resume=args.resume, progress=not args.quiet)
+                        chunk_size=args.chunk_size, resume=args.resume, progress=not args.quiet,
+                        scheduler=args.scheduler, worker_threads=args.worker_threads)
     if not args.quiet:
         rate = (info["strikes"] * info["computed"] / max(info["chunks"], 1)) / max(
             info["seconds"], 1e-9)

@@ -1,0 +1,137 @@
+"""Campaigns on a Dask LocalCluster: the same rows and files as a local run, whatever the
+workers; a worker killed part-way; resume; output to a URL; one numba thread per worker.
+"""
+
+import filecmp
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+from bladestrike.campaign import read_campaign, run_campaign
+from bladestrike.cli import main
+from bladestrike.scene import parse_scene
+
+distributed = pytest.importorskip("dask.distributed")
+
+SCENE = """
+[model]
+modes = 5
+[rotor]
+omega = 5.0
+[window]
+duration = {window}
+[strikes]
+count = {count}
+seed = 77
+time = {{ dist = "uniform", low = 0.0, high = 10.0 }}
+location = {{ dist = "uniform", low = 0.5, high = 5.0 }}
+mass = {{ dist = "lognormal", median = 0.1, sigma = 0.5 }}
+restitution = {{ dist = "uniform", low = 0.0, high = 1.0 }}
+[outputs]
+columns = ["impulse", "max_tip_deflection", "time_of_max", "linear_validity_exceeded"]
+"""
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as c:
+        yield c
+
+
+def _chunks(d):
+    return sorted(n for n in os.listdir(d) if n.startswith("part-"))
+
+
+def _same_files(a, b):
+    assert _chunks(a) == _chunks(b)
+    return all(filecmp.cmp(a / n, b / n, shallow=False) for n in _chunks(a))
+
+
+def test_local_cluster_rows_and_files_equal_a_local_run(tmp_path, cluster):
+    scene = parse_scene(SCENE.format(window=0.5, count=20000))
+    run_campaign(scene, tmp_path / "here", chunk_size=3000)
+    info = run_campaign(scene, tmp_path / "dask", chunk_size=3000,
+                        scheduler=cluster.scheduler_address)
+    assert _same_files(tmp_path / "here", tmp_path / "dask")     # byte for byte
+    assert read_campaign(tmp_path / "dask").equals(read_campaign(tmp_path / "here"))
+    tasks = info["tasks"]
+    assert sorted(t["index"] for t in tasks) == list(range(7))
+    assert all(t["threads"] == 1 for t in tasks)                # no oversubscription
+    assert len({t["pid"] for t in tasks}) <= 2
+    # Each worker process loads the kernels once: at most one "first" task per process.
+    assert sum(t["first"] for t in tasks) <= len({t["pid"] for t in tasks})
+
+
+def test_killed_worker_still_gives_every_row_once(tmp_path, cluster):
+    scene = parse_scene(SCENE.format(window=20.0, count=120000))
+    ref = tmp_path / "ref"
+    run_campaign(scene, ref, chunk_size=4000)
+    out = tmp_path / "dask"
+    client = distributed.Client(cluster.scheduler_address)
+    pids = client.run(os.getpid)
+    killed = {}
+
+    def killer():
+        # Kill one worker process (SIGKILL) once a few chunks are written.
+        while len([n for n in os.listdir(out) if n.startswith("part-")]) < 3 \
+                if out.exists() else True:
+            time.sleep(0.01)
+        killed["chunks_then"] = len(_chunks(out))
+        os.kill(next(iter(pids.values())), signal.SIGKILL)
+
+    t = threading.Thread(target=killer)
+    t.start()
+    run_campaign(scene, out, chunk_size=4000, scheduler=cluster.scheduler_address)
+    t.join()
+    client.close()
+    assert killed["chunks_then"] < 30                           # the kill came part-way
+    assert _same_files(ref, out)
+    df = read_campaign(out)
+    assert df["strike_id"].is_unique and len(df) == 120000
+    assert df.equals(read_campaign(ref))
+
+
+def test_resume_on_the_cluster_recomputes_only_the_missing_chunks(tmp_path, cluster):
+    scene = parse_scene(SCENE.format(window=0.5, count=20000))
+    out = tmp_path / "run"
+    run_campaign(scene, out, chunk_size=3000)
+    ref = read_campaign(out)
+    kept = {n: (out / n).stat().st_mtime_ns for n in _chunks(out)}
+    for n in ("part-000002.parquet", "part-000005.parquet", "_SUCCESS"):
+        (out / n).unlink()
+    info = run_campaign(scene, out, resume=True, scheduler=cluster.scheduler_address)
+    assert info["computed"] == 2 and sorted(t["index"] for t in info["tasks"]) == [2, 5]
+    assert all((out / n).stat().st_mtime_ns == m for n, m in kept.items()
+               if n not in ("part-000002.parquet", "part-000005.parquet"))
+    assert read_campaign(out).equals(ref) and (out / "_SUCCESS").exists()
+
+
+def test_output_to_a_file_url(tmp_path, cluster):
+    scene = parse_scene(SCENE.format(window=0.5, count=7000))
+    run_campaign(scene, tmp_path / "plain", chunk_size=2000)
+    url = (tmp_path / "url").as_uri()                          # file:///...
+    run_campaign(scene, url, chunk_size=2000, scheduler=cluster.scheduler_address)
+    assert _same_files(tmp_path / "plain", tmp_path / "url")
+    assert read_campaign(url).equals(read_campaign(tmp_path / "plain"))
+
+
+def test_cli_local_cluster_and_refusals(tmp_path, capsys):
+    scene = tmp_path / "s.toml"
+    scene.write_text(SCENE.format(window=0.5, count=5000))
+    assert main(["run", str(scene), "--out", str(tmp_path / "a"), "--quiet",
+                 "--scheduler", "local:2", "--chunk-size", "2000"]) == 0
+    assert main(["run", str(scene), "--out", str(tmp_path / "b"), "--quiet",
+                 "--chunk-size", "2000"]) == 0
+    assert _same_files(tmp_path / "a", tmp_path / "b")
+    capsys.readouterr()
+    assert main(["run", str(scene), "--out", str(tmp_path / "c"), "--scheduler",
+                 "local:0"]) == 2
+    assert "local:N needs N a positive integer" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()
+    assert main(["run", str(scene), "--out", str(tmp_path / "d"), "--worker-threads",
+                 "0"]) == 2
+    assert "--worker-threads must be an integer >= 1" in capsys.readouterr().err
