@@ -135,3 +135,25 @@ def test_cli_local_cluster_and_refusals(tmp_path, capsys):
     assert main(["run", str(scene), "--out", str(tmp_path / "d"), "--worker-threads",
                  "0"]) == 2
     assert "--worker-threads must be an integer >= 1" in capsys.readouterr().err
+
+
+def test_output_to_an_fsspec_url_pyarrow_does_not_know(tmp_path):
+    # memory:// is fsspec's, opened through pyarrow's FSSpecHandler (in this process only,
+    # so a local run: workers would not share it).
+    scene = parse_scene(SCENE.format(window=0.5, count=5000))
+    run_campaign(scene, tmp_path / "plain", chunk_size=2000)
+    run_campaign(scene, "memory://bladestrike-test/run", chunk_size=2000)
+    assert read_campaign("memory://bladestrike-test/run").equals(
+        read_campaign(tmp_path / "plain"))
+    with pytest.raises(ValueError, match="neither pyarrow nor fsspec can open it"):
+        run_campaign(scene, "nosuchscheme://x/y")
+
+
+def test_unreachable_scheduler_is_refused_before_anything_is_written(tmp_path, monkeypatch):
+    from bladestrike import distributed as dist
+
+    monkeypatch.setattr(dist, "CONNECT_TIMEOUT", 2)
+    scene = parse_scene(SCENE.format(window=0.5, count=1000))
+    with pytest.raises(ValueError, match=r"--scheduler tcp://127.0.0.1:9: cannot reach"):
+        run_campaign(scene, tmp_path / "x", scheduler="tcp://127.0.0.1:9")
+    assert not (tmp_path / "x").exists()

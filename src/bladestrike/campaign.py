@@ -166,10 +166,23 @@ def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=Fa
                                  f"is {value!r} (resume needs the same scene, seed, strikes and "
                                  f"chunk size)")
     schema = arrow_schema(scene, seed, strikes)  # validates the speed before anything is written
-    if scheduler is not None:
-        from .distributed import parse_scheduler
+    if scheduler is None:
+        return _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progress)
+    from .distributed import connect
 
-        parse_scheduler(scheduler)                # refused before anything is written
+    client, cluster = connect(scheduler)      # refused before anything is written
+    try:
+        return _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progress,
+                    client, worker_threads)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progress,
+         client=None, worker_threads=1):
+    # The run proper, once everything has been validated: here, or on a Dask client.
     store.mkdir()
     if not old:
         store.write_text(MANIFEST, json.dumps(manifest, indent=2) + "\n")
@@ -184,7 +197,7 @@ def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=Fa
     bar.update(done)
     t0 = time.perf_counter()
     info = {}
-    if scheduler is None:
+    if client is None:
         done = _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done)
     else:
         from .distributed import run_chunks
@@ -197,7 +210,7 @@ def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=Fa
             tasks.append(result)
             bar.update(done)
 
-        run_chunks(scene.text, seed, strikes, chunk_size, store.url, todo, scheduler,
+        run_chunks(client, scene.text, seed, strikes, chunk_size, store.url, todo,
                    worker_threads, report)
         info["tasks"] = tasks
     bar.update(done, final=True)

@@ -100,28 +100,15 @@ def connect(scheduler):
         raise ValueError(f"--scheduler {arg}: cannot reach the Dask scheduler: {exc}") from None
 
 
-def run_chunks(scene_text, seed, strikes, chunk_size, url, todo, scheduler, threads, report,
-               client=None):
-    """Run ``chunk_task`` for every chunk index in ``todo`` on the cluster.
+def run_chunks(client, scene_text, seed, strikes, chunk_size, url, todo, threads, report):
+    """Run ``chunk_task`` for every chunk index in ``todo`` on the client's cluster.
 
-    ``report`` is called with each task's result as it completes. A ``client`` may be
-    passed (a test's, or a long-lived one); otherwise one is made for ``scheduler`` and
-    closed at the end.
+    ``report`` is called with each task's result as it completes.
     """
     from dask.distributed import as_completed
 
-    own = client is None
-    cluster = None
-    if own:
-        client, cluster = connect(scheduler)
-    try:
-        futures = [client.submit(chunk_task, scene_text, seed, strikes, chunk_size, c, url,
-                                 threads, key=f"bladestrike-chunk-{c}-{seed}", pure=False)
-                   for c in todo]
-        for future in as_completed(futures):
-            report(future.result())
-    finally:
-        if own:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    futures = [client.submit(chunk_task, scene_text, seed, strikes, chunk_size, c, url,
+                             threads, key=f"bladestrike-chunk-{c}-{seed}", pure=False)
+               for c in todo]
+    for future in as_completed(futures):
+        report(future.result())

@@ -2,15 +2,34 @@
 
 A plain path is a local directory; ``file://``, ``s3://``, ``gs://``, ``hdfs://`` and the
 other schemes of :func:`pyarrow.fs.FileSystem.from_uri` name directories on those file
-systems. Every file is written under a temporary name beside its final one and then moved
-there, so that a file under its final name is always whole (on object stores the move is a
-copy and a delete, and the final name still appears only when the copy is complete).
+systems, and any other fsspec URL (``memory://``, ``abfs://``, ...) is opened through
+fsspec and pyarrow's FSSpecHandler. Every file is written under a temporary name beside its
+final one and then moved there, so that a file under its final name is always whole (on
+object stores the move is a copy and a delete, and the final name still appears only when
+the copy is complete).
 
 A :class:`Store` pickles as its URL, so Dask workers open the same directory themselves.
 """
 
 import os
 import uuid
+
+
+def _fsspec(url, error):
+    # A scheme pyarrow does not know natively, opened through fsspec (when installed) and
+    # pyarrow's FSSpecHandler.
+    from pyarrow import fs
+
+    try:
+        import fsspec
+    except ImportError:
+        raise ValueError(f"--out {url}: not a directory pyarrow can open: {error}") from None
+    try:
+        filesystem, root = fsspec.core.url_to_fs(url)
+    except (ValueError, ImportError, OSError) as exc:
+        raise ValueError(f"--out {url}: neither pyarrow nor fsspec can open it: {exc}") \
+            from None
+    return fs.PyFileSystem(fs.FSSpecHandler(filesystem)), root
 
 
 class Store:
@@ -30,8 +49,7 @@ class Store:
             try:
                 self.fs, root = fs.FileSystem.from_uri(self.url)
             except (ValueError, OSError) as exc:
-                raise ValueError(f"--out {self.url}: not a directory pyarrow can open: "
-                                 f"{exc}") from None
+                self.fs, root = _fsspec(self.url, exc)
         else:
             self.fs, root = fs.LocalFileSystem(), os.path.abspath(self.url)
         self.root = root.rstrip("/") or "/"
