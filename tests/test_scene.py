@@ -2,6 +2,7 @@
 ValueError naming the offending key."""
 
 import hashlib
+from pathlib import Path
 
 import pytest
 
@@ -193,3 +194,15 @@ def test_load_scene_names_the_file(tmp_path):
     good = tmp_path / "good.toml"
     good.write_text(scene_text())
     assert load_scene(good).text == good.read_text()
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[1] / "campaigns")
+                                        .glob("*.toml")), ids=lambda p: p.name)
+def test_shipped_campaign_scenes_are_valid_and_run(path, tmp_path):
+    from bladestrike.campaign import read_campaign, run_campaign
+
+    scene = load_scene(path)
+    run_campaign(scene, tmp_path / "run", strikes=300)
+    df = read_campaign(tmp_path / "run")
+    assert len(df) == 300 and list(df.columns[6:]) == list(scene.columns)
+    assert df[[c for c in scene.columns if df[c].dtype.kind == "f"]].notna().all().all()
