@@ -151,6 +151,9 @@ def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=Fa
     """
     strikes = strike_count("--strikes", scene.count if strikes is None else strikes)
     seed = seed_value("--seed", scene.seed if seed is None else seed)
+    if isinstance(worker_threads, bool) or not isinstance(worker_threads, int) \
+            or worker_threads < 1:
+        raise ValueError(f"--worker-threads must be an integer >= 1, got {worker_threads!r}")
     store = Store(out)
     manifest = {"scene_sha256": scene.digest, "seed": seed, "strikes": strikes,
                 "columns": list(scene.columns), "version": __version__}

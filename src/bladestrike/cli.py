@@ -77,8 +77,9 @@ def build_parser():
     p.add_argument("--contact-stiffness", type=float,
                    default=validation.DEFAULT_CONTACT_STIFFNESS,
                    help="contact spring k_c [N/m] of --impact contact (> 0, default 1e5)")
-    p.add_argument("--pulse-shape", default="half-sine", choices=("rect", "half-sine"),
-                   help="force pulse of --impact pulse (default half-sine)")
+    p.add_argument("--pulse-shape", default=validation.DEFAULT_PULSE_SHAPE,
+                   choices=validation.PULSE_SHAPES,
+                   help=f"force pulse of --impact pulse (default {validation.DEFAULT_PULSE_SHAPE})")
     p.add_argument("--pulse-duration", type=float, default=None,
                    help="pulse duration [s] (> 0; default: the length of a substitute bird "
                         "of the given mass over the approach speed)")
@@ -209,8 +210,6 @@ def _cmd_run(args):
     from .scene import load_scene
 
     scene = load_scene(args.scene)
-    if args.worker_threads < 1:
-        raise ValueError(f"--worker-threads must be an integer >= 1, got {args.worker_threads}")
     info = run_campaign(scene, args.out, strikes=args.strikes, seed=args.seed,
                         chunk_size=args.chunk_size, resume=args.resume, progress=not args.quiet,
                         scheduler=args.scheduler, worker_threads=args.worker_threads)

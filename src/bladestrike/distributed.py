@@ -46,10 +46,13 @@ def parse_scheduler(text):
 
 
 @functools.lru_cache(maxsize=8)
-def _scene(text):
+def _scene_and_schema(text, seed, strikes):
+    # Parsed once per worker process and campaign, not once per chunk.
+    from .campaign import arrow_schema
     from .scene import parse_scene
 
-    return parse_scene(text)
+    scene = parse_scene(text)
+    return scene, arrow_schema(scene, seed, strikes)
 
 
 #: Set on a worker process by its first task.
@@ -67,14 +70,13 @@ def chunk_task(scene_text, seed, strikes, chunk_size, index, url, threads):
     """
     import numba
 
-    from .campaign import arrow_schema, chunk_table, write_chunk
+    from .campaign import chunk_table, write_chunk
     from .store import Store
 
     t0 = time.perf_counter()
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    scene = _scene(scene_text)
-    table = chunk_table(scene, seed, strikes, chunk_size, index,
-                        arrow_schema(scene, seed, strikes))
+    scene, schema = _scene_and_schema(scene_text, seed, strikes)
+    table = chunk_table(scene, seed, strikes, chunk_size, index, schema)
     rows = write_chunk(Store(url), table, index)
     first = not _FIRST["done"]
     _FIRST["done"] = True

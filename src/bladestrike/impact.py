@@ -101,6 +101,13 @@ def kelvin_voigt_restitution(zeta):
 
 
 @kernel
+def contact_damping(restitution, stiffness, mass):
+    """Dashpot c = 2 zeta sqrt(k_c m) [N s/m] of the contact model, zeta from
+    :func:`contact_damping_ratio` (restitution e, stiffness k_c [N/m], mass m [kg])."""
+    return 2.0 * contact_damping_ratio(restitution) * math.sqrt(stiffness * mass)
+
+
+@kernel
 def contact_damping_ratio(restitution):
     """Damping ratio zeta whose rigid-wall restitution is ``restitution`` (inverse of
     :func:`kelvin_voigt_restitution`, by bisection on log(zeta) to round-off).

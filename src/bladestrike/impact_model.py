@@ -19,13 +19,10 @@ import numpy as np
 
 from . import validation
 from .impact import CONTACT_MIN_RESTITUTION
-from .pulse import BIRD_ASPECT, BIRD_DENSITY, PULSE_SHAPES
+from .pulse import BIRD_ASPECT, BIRD_DENSITY
 
 KINDS = validation.IMPACT_MODELS
-#: Default pulse shape. A smooth pulse's force spectrum falls like 1/Omega^2 and the
-#: rectangle's only like 1/Omega, so the root moment (which weighs high modes most) of a
-#: rectangular pulse converges slowly in the number of modes (README, "Impact models").
-DEFAULT_PULSE_SHAPE = "half-sine"
+PULSE_SHAPES = validation.PULSE_SHAPES
 
 
 @dataclass(frozen=True)
@@ -51,7 +48,7 @@ class ImpactModel:
 
     kind: str = "restitution"
     contact_stiffness: float = validation.DEFAULT_CONTACT_STIFFNESS
-    pulse_shape: str = DEFAULT_PULSE_SHAPE
+    pulse_shape: str = validation.DEFAULT_PULSE_SHAPE
     pulse_duration: float = None
     projectile_density: float = BIRD_DENSITY
     projectile_aspect: float = BIRD_ASPECT

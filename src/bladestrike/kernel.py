@@ -58,8 +58,9 @@ from numba import prange
 
 from ._jit import inline_kernel, kernel, parallel_kernel
 from .contact import contact_phase
-from .impact import contact_damping_ratio, restitution_impulse
-from .pulse import projectile_length, pulse_phase
+from .impact import contact_damping, restitution_impulse
+from .pulse import pulse_phase, pulse_width
+from .validation import IMPACT_MODELS
 from .modes import eval_phi_at
 
 #: Grid intervals per period of the fastest mode.
@@ -102,9 +103,9 @@ COL_CONTACT_DURATION = 8
 N_COLUMNS = 9
 
 #: Impact model codes of strike_batch's ``impact`` argument.
-IMPACT_RESTITUTION = 0
-IMPACT_CONTACT = 1
-IMPACT_PULSE = 2
+IMPACT_RESTITUTION = IMPACT_MODELS.index("restitution")
+IMPACT_CONTACT = IMPACT_MODELS.index("contact")
+IMPACT_PULSE = IMPACT_MODELS.index("pulse")
 
 
 @inline_kernel
@@ -785,20 +786,17 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
             impulse = 0.0
             particle_after = vm
             if code == IMPACT_CONTACT and approach > vm:
-                zeta = contact_damping_ratio(strikes[2, i])
                 ydot0 = vm - rigid * omega * (hub + location)
                 t_end, ydot_end = contact_phase(
-                    freq, p, mass, stiffness, 2.0 * zeta * math.sqrt(stiffness * mass), eta0,
-                    etadot0, ydot0, outputs[1:], duration, after, contact_max)
+                    freq, p, mass, stiffness, contact_damping(strikes[2, i], stiffness, mass),
+                    eta0, etadot0, ydot0, outputs[1:], duration, after, contact_max)
                 impulse = mass * (ydot_end - ydot0)
                 particle_after = vm + impulse / mass
             elif code == IMPACT_PULSE and approach > vm:
                 relative = approach - vm
                 impulse = mass * (1.0 + strikes[2, i]) * relative
                 particle_after = vm + (1.0 + strikes[2, i]) * relative
-                width = impact[3]
-                if width <= 0.0:
-                    width = projectile_length(mass, impact[4], impact[5]) / relative
+                width = pulse_width(impact[3], mass, impact[4], impact[5], relative)
                 t_end = pulse_phase(freq, p, pulse_shape, width, impulse, eta0, etadot0,
                                     outputs[1:], duration, after, contact_max)
             elif code == IMPACT_RESTITUTION:

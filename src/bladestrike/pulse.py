@@ -33,8 +33,10 @@ around the best sample (the free phase after it has the certified search of
 import math
 
 from ._jit import kernel
+from .validation import PULSE_SHAPES
 
-PULSE_SHAPES = ("rect", "half-sine")
+#: Kernel code of the rectangular pulse (the other code is the half-sine).
+_RECT = PULSE_SHAPES.index("rect")
 #: Substitute-bird density [kg/m^3] and length-to-diameter ratio (Heimbs 2011).
 BIRD_DENSITY = 950.0
 BIRD_ASPECT = 2.0
@@ -52,6 +54,23 @@ def projectile_length(mass, density, aspect):
 
 
 @kernel
+def pulse_width(duration, mass, density, aspect, relative):
+    """Pulse duration [s]: ``duration`` when > 0, else the projectile's length over the
+    approach speed ``relative`` [m/s] (a cylinder of the given mass, density, aspect)."""
+    if duration > 0.0:
+        return duration
+    return projectile_length(mass, density, aspect) / relative
+
+
+@kernel
+def _peak_force(shape, impulse, width):
+    # The pulse's largest force [N]: J / T (rect) or pi J / (2 T) (half-sine).
+    if shape == _RECT:
+        return impulse / width
+    return 0.5 * math.pi * impulse / width
+
+
+@kernel
 def _sinc(x):
     if abs(x) < 1e-4:
         return 1.0 - x * x / 6.0
@@ -61,7 +80,7 @@ def _sinc(x):
 @kernel
 def _mode_response(shape, omega_k, width, force, t):
     # Forced displacement and velocity per unit -p of one mode at time t in [0, T].
-    if shape == 0:
+    if shape == _RECT:
         h = math.sin(0.5 * omega_k * t)
         return force * 2.0 * h * h / (omega_k * omega_k), force * math.sin(omega_k * t) / omega_k
     w = math.pi / width
@@ -119,7 +138,7 @@ def pulse_phase(freq, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
         The end of the phase, min(T, horizon) [s].
     """
     n = freq.shape[0]
-    force = impulse / width if shape == 0 else 0.5 * math.pi * impulse / width
+    force = _peak_force(shape, impulse, width)
     end = min(width, horizon)
     for k in range(n):
         x = freq[k] * end
@@ -169,7 +188,7 @@ def pulse_phase(freq, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
 @kernel
 def pulse_series(freq, p, shape, width, impulse, eta0, etadot0, coef, tau, out):
     """Linear outputs during a pulse at times ``tau`` (within [0, T]); out (P, T) written."""
-    force = impulse / width if shape == 0 else 0.5 * math.pi * impulse / width
+    force = _peak_force(shape, impulse, width)
     for o in range(coef.shape[0]):
         for t in range(tau.shape[0]):
             out[o, t] = _output(freq, p, eta0, etadot0, shape, width, force, coef[o], tau[t])

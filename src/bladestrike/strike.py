@@ -12,10 +12,10 @@ import numpy as np
 
 from . import kernel, validation
 from .contact import contact_series
-from .impact import contact_damping_ratio
+from .impact import contact_damping
 from .impact_model import ImpactModel
 from .modes import mode_shapes, mode_table
-from .pulse import PULSE_SHAPES, projectile_length, pulse_series
+from .pulse import pulse_series, pulse_width
 from .rotating import RotatingSolution
 
 #: Default peak-search relative tolerance (see :mod:`bladestrike.kernel`).
@@ -333,10 +333,11 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         linear_limit=float(linear_limit), linear_validity_exceeded=exceeded, impact=impact,
         contact_duration=float(r["contact_duration"][0]),
         phase=_phase(solution, impact, location, mass, restitution, particle_velocity, state,
-                     r["impulse"][0]))
+                     r["impulse"][0], r["beam_velocity"][0]))
 
 
-def _phase(solution, impact, location, mass, restitution, particle_velocity, state, impulse):
+def _phase(solution, impact, location, mass, restitution, particle_velocity, state, impulse,
+           beam_velocity):
     # The kernel and arguments that evaluate one strike's outputs during its contact phase
     # or force pulse (None for the rigid impact, or when nothing touched the beam).
     if impact.kind == "restitution" or impulse == 0.0:
@@ -348,16 +349,15 @@ def _phase(solution, impact, location, mass, restitution, particle_velocity, sta
         eta = np.zeros((2, n))
     else:
         eta = np.ascontiguousarray((solution.vectors.T @ solution.quad.M @ state[0].T).T)
-    rigid = solution.omega * (solution.beam.hub_radius + location) \
-        if solution.direction == "chordwise" else 0.0
     freq = solution.frequencies
+    # The kernel's own parameter array, so that the phase is set up as the kernel set it up.
+    _, k, shape, duration, density, aspect = impact.array()
     if impact.kind == "contact":
-        k = float(impact.contact_stiffness)
-        damping = 2.0 * contact_damping_ratio(float(restitution)) * np.sqrt(k * mass)
-        return contact_series, (freq, p, float(mass), k, float(damping), eta[0], eta[1],
-                                float(particle_velocity) - rigid)
-    relative = rigid + p @ eta[1] - particle_velocity
-    width = impact.pulse_duration or projectile_length(
-        float(mass), impact.projectile_density, impact.projectile_aspect) / relative
-    return pulse_series, (freq, p, PULSE_SHAPES.index(impact.pulse_shape), float(width),
-                          float(impulse), eta[0], eta[1])
+        rigid = solution.omega * (solution.beam.hub_radius + location) \
+            if solution.direction == "chordwise" else 0.0
+        return contact_series, (freq, p, float(mass), k,
+                                contact_damping(float(restitution), k, float(mass)), eta[0],
+                                eta[1], float(particle_velocity) - rigid)
+    width = pulse_width(duration, float(mass), density, aspect,
+                        beam_velocity - float(particle_velocity))
+    return pulse_series, (freq, p, int(shape), width, float(impulse), eta[0], eta[1])
