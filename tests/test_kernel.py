@@ -4,12 +4,16 @@ import numpy as np
 import pytest
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.kernel import peak_abs
+from bladestrike.kernel import peak_abs, spectrum
 from bladestrike.modes import mode_shapes
 from reference import dense_max_abs, integrate, post_impact_state
 
 #: The kernel's default peak tolerance.
 RTOL = 1e-6
+
+
+def undamped(freq):
+    return spectrum(np.asarray(freq, dtype=float), np.zeros(np.size(freq)))
 
 
 def _harmonic(a, b, freq):
@@ -32,7 +36,7 @@ def test_peak_against_dense_oversampled_evaluation(n, duration, seed):
     # 200 samples per period of the fastest mode, then a bounded refinement.
     samples = int(duration * freq.max() / (2 * np.pi) * 200) + 1001
     ref, tref = dense_max_abs(f, duration, samples)
-    peak, tau, _ = peak_abs(a, b, freq, duration, RTOL)
+    peak, tau, _ = peak_abs(a, b, undamped(freq), duration, RTOL)
     assert peak <= ref * (1 + 1e-12)              # never above the true maximum
     assert peak >= ref * (1 - RTOL)               # and within the certified tolerance
     assert abs(f(tau)[0]) == pytest.approx(peak, rel=1e-14)   # the value is attained at tau
@@ -49,7 +53,7 @@ def test_peak_tolerance_is_not_a_grid_artefact():
     ref, _ = dense_max_abs(f, 5.0, 3_000_001)
     grid = np.linspace(0, 5.0, int(5.0 * 465 / (2 * np.pi) * 12))
     assert (ref - np.abs(f(grid)).max()) / ref > 5 * RTOL
-    peak, _, _ = peak_abs(a, b, freq, 5.0, 1e-10)
+    peak, _, _ = peak_abs(a, b, undamped(freq), 5.0, 1e-10)
     assert abs(peak - ref) / ref < 1e-10
 
 
@@ -57,9 +61,9 @@ def test_peak_at_window_edge_and_degenerate_inputs():
     freq = np.array([1.0, 5.0])
     a = np.array([0.0, 0.0])
     b = np.array([1.0, 0.0])  # sin(t): increasing on [0, 1]
-    peak, tau, _ = peak_abs(a, b, freq, 1.0, RTOL)
+    peak, tau, _ = peak_abs(a, b, undamped(freq), 1.0, RTOL)
     assert tau == 1.0 and peak == pytest.approx(np.sin(1.0), rel=1e-15)
-    peak, tau, _ = peak_abs(np.zeros(2), np.zeros(2), freq, 1.0, RTOL)
+    peak, tau, _ = peak_abs(np.zeros(2), np.zeros(2), undamped(freq), 1.0, RTOL)
     assert peak == 0.0 and tau == 0.0
 
 
@@ -177,7 +181,7 @@ def test_long_window_of_ten_thousand_periods_has_no_phasor_drift():
     a = np.array([0.3, -0.05, 0.01])
     b = np.array([0.7, 0.04, -0.02])
     duration = 1e4 * 2 * np.pi / freq[0]
-    peak, tau, _ = peak_abs(a, b, freq, duration, RTOL)
+    peak, tau, _ = peak_abs(a, b, undamped(freq), duration, RTOL)
     f = _harmonic(a, b, freq)
     t = np.linspace(0.0, duration, int(duration * freq.max() / (2 * np.pi) * 16) + 1)
     y = np.concatenate([np.abs(f(c)) for c in np.array_split(t, 32)])

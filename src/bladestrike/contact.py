@@ -1,4 +1,4 @@
-"""Numba kernels of the contact-spring impact: the contact phase in closed form.
+"""Numba kernels of the contact-spring impact and of a carried particle, in closed form.
 
 Model. The particle (mass m) meets the beam at x = a through a linear spring k_c and a
 dashpot c acting on the penetration delta = (rigid displacement of the point + u(a, t)) -
@@ -7,20 +7,30 @@ compressive (F > 0), on the beam as -F at a and on the particle as +F. In the ro
 modes (q = V eta, V M-orthonormal, p = V^T phi(a)) and with y = particle displacement -
 rigid displacement of the point (the rigid speed is constant, so it drops out):
 
-    eta'' + Omega^2 eta = -p F,    m y'' = F,    F = k_c (p . eta - y) + c (p . eta' - y')
+    eta'' + 2 sigma eta' + Omega^2 eta = -p F,    m y'' = F,
+    F = k_c (p . eta - y) + c (p . eta' - y')
 
 from eta, eta' of the pre-impact state, y = p . eta (contact starts at delta = 0) and
-y' = v_m - v_rigid. The dashpot is set from the requested e as c = 2 zeta sqrt(k_c m), with
-zeta the damping ratio whose rigid-wall restitution (force criterion) is e
+y' = v_m - v_rigid; sigma_k = zeta_k Omega_k is the modal damping (0 in the paper). The
+dashpot is set from the requested e as c = 2 zeta sqrt(k_c m), with zeta the damping ratio whose rigid-wall restitution (force criterion) is e
 (:func:`bladestrike.impact.contact_damping_ratio`): e is the particle's coefficient of
 restitution against a rigid target, and what the flexible beam gives back is the result.
 
-Closed form. With z = (eta, y, eta', y') (2N entries, N = n + 1) the contact phase is
-z' = A z; A = W diag(s) W^-1 (complex eigen-decomposition, LAPACK through numba), so
-z(t) = Re W (exp(s t) * beta), beta = W^-1 z(0), and every linear quantity (the force, the
+Sticking. A particle carried by the beam (the limit of a plastic impact, e = 0, and of a
+chatter of ever smaller re-contacts) is a point mass m added at x = a: with y = p . eta,
+
+    (I + m p p^T) eta'' + 2 sigma eta' + Omega^2 eta = 0,
+    F = m p . eta'' = -m p . (Omega^2 eta + 2 sigma eta') / (1 + m G),   G = |p|^2,
+
+((I + m p p^T)^-1 = I - m p p^T / (1 + m G)) until the force F on the particle turns
+tensile (F <= 0): the particle then leaves with the point's velocity.
+
+Closed form. Each phase is linear, z' = A z, with z = (eta, y, eta', y') (2N entries,
+N = n + 1) in contact and z = (eta, eta') (N = n) when sticking; A = W diag(s) W^-1
+(complex eigen-decomposition, LAPACK through numba), so z(t) = Re W (exp(s t) * beta), beta = W^-1 z(0), and every linear quantity (the force, the
 tip deflection, the root moment) is Re sum_j g_j exp(s_j t).
 
-End of contact: the first t > 0 where F = 0, found on a grid of SAMPLES_PER_PERIOD steps
+End of a phase: the first t > 0 where F = 0, found on a grid of SAMPLES_PER_PERIOD steps
 per period of the fastest contact-phase mode (max |s_j|) and refined by bisection to
 round-off; a dip of F below zero narrower than that grid step would be missed. The state
 there gives the beam's free response afterwards; the impulse is J = m (y'(t_e) - y'(0)).
@@ -46,13 +56,25 @@ NEWTON_STEPS = 12
 
 
 @kernel
-def contact_modes(freq, p, mass, stiffness, damping):
-    """Eigen-decomposition of the contact phase.
+def _add_beam(a, spec, N):
+    # Rows of the n beam modes in a state matrix of 2N rows: eta' = eta', and the
+    # stiffness and modal damping of eta'' = -Omega^2 eta - 2 sigma eta' + ...
+    n = spec.shape[1]
+    for i in range(N):
+        a[i, N + i] = 1.0
+    for i in range(n):
+        a[N + i, i] -= spec[0, i] * spec[0, i]
+        a[N + i, N + i] -= 2.0 * spec[1, i]
+
+
+@kernel
+def contact_matrix(spec, p, mass, stiffness, damping):
+    """State matrix of the contact phase, state order (eta, y, eta', y').
 
     Parameters
     ----------
-    freq : ndarray, shape (n,)
-        Rotating natural frequencies Omega_k [rad/s].
+    spec : ndarray, shape (3, n)
+        Modal spectrum (:func:`bladestrike.kernel.spectrum`): Omega_k [rad/s], sigma_k [1/s].
     p : ndarray, shape (n,)
         Modal values at the contact point, V^T phi(a) [1].
     mass : float
@@ -62,59 +84,115 @@ def contact_modes(freq, p, mass, stiffness, damping):
 
     Returns
     -------
-    s : ndarray of complex, shape (2N,)
-        Eigenvalues [1/s].
-    w : ndarray of complex, shape (2N, 2N)
-        Eigenvectors (columns), state order (eta, y, eta', y').
+    ndarray of complex, shape (2N, 2N), N = n + 1
     """
-    n = freq.shape[0]
+    n = spec.shape[1]
     N = n + 1
     a = np.zeros((2 * N, 2 * N), dtype=np.complex128)
     u = np.empty(N)
     u[:n] = p
     u[n] = -1.0
     for i in range(N):
-        a[i, N + i] = 1.0
         inv = 1.0 if i < n else 1.0 / mass
         for j in range(N):
             a[N + i, j] = -inv * stiffness * u[i] * u[j]
             a[N + i, N + j] = -inv * damping * u[i] * u[j]
-        if i < n:
-            a[N + i, i] -= freq[i] * freq[i]
-    return np.linalg.eig(a)
+    _add_beam(a, spec, N)
+    return a
 
 
 @kernel
-def _contact_solution(freq, p, mass, stiffness, damping, eta0, etadot0, ydot0):
-    # Eigen-decomposition and modal amplitudes beta = W^-1 z(0) of one contact phase.
-    n = freq.shape[0]
-    N = n + 1
-    s, w = contact_modes(freq, p, mass, stiffness, damping)
+def sticking_matrix(spec, p, mass):
+    """State matrix of the beam carrying the particle at the contact point, state (eta, eta').
+
+    Parameters are those of :func:`contact_matrix`. Returns shape (2n, 2n), complex.
+    """
+    n = spec.shape[1]
+    a = np.zeros((2 * n, 2 * n), dtype=np.complex128)
+    _add_beam(a, spec, n)
+    g = 0.0
+    for k in range(n):
+        g += p[k] * p[k]
+    scale = mass / (1.0 + mass * g)
+    # (I - scale p p^T) (-Omega^2 eta - 2 sigma eta'): the identity part is _add_beam's.
+    for i in range(n):
+        for j in range(n):
+            a[n + i, j] += scale * p[i] * p[j] * spec[0, j] * spec[0, j]
+            a[n + i, n + j] += scale * p[i] * p[j] * 2.0 * spec[1, j]
+    return a
+
+
+@kernel
+def _start(spec, p, eta0, etadot0, ydot0, particle):
+    # Initial state: (eta, y, eta', y') with y = p . eta when ``particle``, else (eta, eta').
+    n = spec.shape[1]
+    N = n + 1 if particle else n
     z0 = np.zeros(2 * N, dtype=np.complex128)
     pe = 0.0
     for k in range(n):
         z0[k] = eta0[k]
         z0[N + k] = etadot0[k]
         pe += p[k] * eta0[k]
-    z0[n] = pe
-    z0[N + n] = ydot0
-    return s, w, np.linalg.solve(w, z0)
+    if particle:
+        z0[n] = pe
+        z0[N + n] = ydot0
+    return z0
 
 
 @kernel
-def contact_series(freq, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef, tau, out):
-    """Linear outputs during a contact phase at given times since its start.
+def _rows(spec, p, mass, stiffness, damping, coef, particle):
+    # Rows over the state giving the force on the particle (row 0) and the outputs coef
+    # (rows 1..): contact when ``particle``, else the sticking force.
+    n = spec.shape[1]
+    N = n + 1 if particle else n
+    rows = np.zeros((1 + coef.shape[0], 2 * N))
+    if particle:
+        for k in range(n):
+            rows[0, k] = stiffness * p[k]
+            rows[0, N + k] = damping * p[k]
+        rows[0, n] = -stiffness
+        rows[0, N + n] = -damping
+    else:
+        g = 0.0
+        for k in range(n):
+            g += p[k] * p[k]
+        scale = -mass / (1.0 + mass * g)
+        for k in range(n):
+            rows[0, k] = scale * p[k] * spec[0, k] * spec[0, k]
+            rows[0, N + k] = scale * p[k] * 2.0 * spec[1, k]
+    for o in range(coef.shape[0]):
+        for k in range(n):
+            rows[1 + o, k] = coef[o, k]
+    return rows
 
-    Parameters are those of :func:`contact_phase`; ``coef`` has shape (P, n), ``tau``
-    shape (T,) [s] (within the contact phase), and ``out`` (P, T) is written.
+
+@kernel
+def _solution(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle):
+    # Eigen-decomposition A = W diag(s) W^-1 and amplitudes beta = W^-1 z(0) of one phase.
+    if particle:
+        a = contact_matrix(spec, p, mass, stiffness, damping)
+    else:
+        a = sticking_matrix(spec, p, mass)
+    s, w = np.linalg.eig(a)
+    return s, w, np.linalg.solve(w, _start(spec, p, eta0, etadot0, ydot0, particle))
+
+
+@kernel
+def phase_series(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, coef, tau,
+                 out):
+    """Linear outputs during a contact (``particle`` True) or sticking phase.
+
+    Parameters are those of :func:`contact_phase` and :func:`sticking_phase`; ``coef``
+    has shape (P, n), ``tau`` shape (T,) [s] (times since the phase began, within it),
+    and ``out`` (P, T) is written.
     """
-    n = freq.shape[0]
-    s, w, beta = _contact_solution(freq, p, mass, stiffness, damping, eta0, etadot0, ydot0)
+    s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle)
+    rows = _rows(spec, p, mass, stiffness, damping, coef, particle)
     for o in range(coef.shape[0]):
         for j in range(s.shape[0]):
             g = 0.0 + 0.0j
-            for k in range(n):
-                g += coef[o, k] * w[k, j]
+            for k in range(rows.shape[1]):
+                g += rows[1 + o, k] * w[k, j]
             g *= beta[j]
             for t in range(tau.shape[0]):
                 if j == 0:
@@ -137,55 +215,27 @@ def _series(g, s, t):
 
 
 @kernel
-def contact_phase(freq, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef, horizon,
-                  state_out, maxima):
-    """The contact phase of one strike: its end, the state there, and the output maxima.
-
-    Parameters
-    ----------
-    freq, p, mass, stiffness, damping
-        As :func:`contact_modes`.
-    eta0, etadot0 : ndarray, shape (n,)
-        Modal state at the start of contact.
-    ydot0 : float
-        Particle velocity relative to the rigid motion of the point, v_m - v_rigid [m/s];
-        the approach speed is p . etadot0 - ydot0 > 0.
-    coef : ndarray, shape (2, n)
-        Output coefficients per rotating mode (tip deflection, root moment).
-    horizon : float
-        Longest contact followed [s] (the window): a contact still on at the horizon ends
-        there.
-    state_out : ndarray, shape (2, n)
-        Written: eta, eta' at the end of contact.
-    maxima : ndarray, shape (2, 2)
-        Written: (max |output|, its time) over the contact phase, per output.
-
-    Returns
-    -------
-    duration : float
-        Contact duration t_e [s].
-    ydot_end : float
-        y' at the end of contact [m/s].
-    """
-    n = freq.shape[0]
-    N = n + 1
-    s, w, beta = _contact_solution(freq, p, mass, stiffness, damping, eta0, etadot0, ydot0)
+def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, coef, horizon,
+           state_out, maxima):
+    # One contact or sticking phase: its end, the state there (eta, eta' into state_out)
+    # and the output maxima; returns (end, y' at the end).
+    n = spec.shape[1]
+    N = n + 1 if particle else n
+    s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle)
+    rows = _rows(spec, p, mass, stiffness, damping, coef, particle)
     # Coefficients of the force and of the outputs: g_j = (row . W[:, j]) beta_j.
     m = 2 * N
-    force = np.zeros(m, dtype=np.complex128)
-    outs = np.zeros((2, m), dtype=np.complex128)
+    coefs = np.zeros((rows.shape[0], m), dtype=np.complex128)
     fastest = 0.0
     for j in range(m):
         fastest = max(fastest, abs(s[j]))
-        acc = -stiffness * w[n, j] - damping * w[N + n, j]
-        for k in range(n):
-            acc += stiffness * p[k] * w[k, j] + damping * p[k] * w[N + k, j]
-        force[j] = acc * beta[j]
-        for o in range(2):
-            c = 0.0 + 0.0j
-            for k in range(n):
-                c += coef[o, k] * w[k, j]
-            outs[o, j] = c * beta[j]
+        for r in range(rows.shape[0]):
+            acc = 0.0 + 0.0j
+            for k in range(m):
+                acc += rows[r, k] * w[k, j]
+            coefs[r, j] = acc * beta[j]
+    force = coefs[0]
+    outs = coefs[1:]
     h = 2.0 * math.pi / (SAMPLES_PER_PERIOD * fastest)
     step = np.empty(m, dtype=np.complex128)
     ph = np.ones(m, dtype=np.complex128)            # exp(s_j t) at the current sample
@@ -223,9 +273,7 @@ def contact_phase(freq, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef,
                         lo = mid
                     else:
                         hi = mid
-                end = hi
-            else:
-                end = hi
+            end = hi
             break
         for o in range(2):
             v = 0.0
@@ -235,8 +283,8 @@ def contact_phase(freq, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef,
                 best[o] = abs(v)
                 tbest[o] = t_next
         t = t_next
-    # Newton polish of each output's best sample, kept inside the contact phase; the end
-    # point counts too.
+    # Newton polish of each output's best sample, kept inside the phase; the end point
+    # counts too.
     for o in range(2):
         g = outs[o]
         t0 = tbest[o]
@@ -266,6 +314,58 @@ def contact_phase(freq, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef,
         state_out[0, k] = a0
         state_out[1, k] = a1
     ydot_end = 0.0
-    for j in range(m):
-        ydot_end += (w[N + n, j] * ez[j]).real
+    if particle:
+        for j in range(m):
+            ydot_end += (w[N + n, j] * ez[j]).real
+    else:
+        for k in range(n):
+            ydot_end += p[k] * state_out[1, k]
     return end, ydot_end
+
+
+@kernel
+def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef, horizon,
+                  state_out, maxima):
+    """The contact phase of one strike: its end, the state there, and the output maxima.
+
+    Parameters
+    ----------
+    spec, p, mass, stiffness, damping
+        As :func:`contact_matrix`.
+    eta0, etadot0 : ndarray, shape (n,)
+        Modal state at the start of contact.
+    ydot0 : float
+        Particle velocity relative to the rigid motion of the point, v_m - v_rigid [m/s];
+        the approach speed is p . etadot0 - ydot0 > 0.
+    coef : ndarray, shape (2, n)
+        Output coefficients per rotating mode (tip deflection, root moment).
+    horizon : float
+        Longest contact followed [s] (the window): a contact still on at the horizon ends
+        there.
+    state_out : ndarray, shape (2, n)
+        Written: eta, eta' at the end of contact.
+    maxima : ndarray, shape (2, 2)
+        Written: (max |output|, its time) over the contact phase, per output.
+
+    Returns
+    -------
+    duration : float
+        Contact duration t_e [s].
+    ydot_end : float
+        y' at the end of contact [m/s].
+    """
+    return _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, True, coef,
+                  horizon, state_out, maxima)
+
+
+@kernel
+def sticking_phase(spec, p, mass, eta0, etadot0, coef, horizon, state_out, maxima):
+    """The beam carrying the particle until the force on it turns tensile.
+
+    Parameters are those of :func:`contact_phase` (``eta0``, ``etadot0``: the state just
+    after the plastic impact, when particle and point move together). Returns the phase's
+    duration [s] and the particle's velocity relative to the rigid motion when it leaves,
+    p . eta' [m/s].
+    """
+    return _phase(spec, p, mass, 0.0, 0.0, eta0, etadot0, 0.0, False, coef, horizon,
+                  state_out, maxima)

@@ -1,20 +1,25 @@
 """Numba kernels: closed-form modal superposition and certified peak search.
 
 Convention: float64 arrays, SI units, 0-based, no Python objects. After an impact every
-rotating mode is an undamped oscillator, so any linear output (tip deflection, root
+rotating mode is a (modally damped) oscillator, so any linear output (tip deflection, root
 moment, deflection at a point) is, with tau the time since impact,
 
-    y(tau) = sum_k  a_k cos(Omega_k tau) + b_k sin(Omega_k tau),
-    a_k = c_k eta_k(0),  b_k = c_k etadot_k(0) / Omega_k,
+    y(tau) = sum_k exp(-sigma_k tau) (a_k cos(omega_k tau) + b_k sin(omega_k tau)),
+    a_k = c_k eta_k(0),  b_k = c_k (etadot_k(0) + sigma_k eta_k(0)) / omega_k,
 
-with c_k the output's coefficient for mode k. Arrays of a single response: ``a``, ``b``,
-``freq`` of shape (n,), modes in ascending frequency.
+with c_k the output's coefficient for mode k, sigma_k = zeta_k Omega_k and omega_k =
+Omega_k sqrt(1 - zeta_k^2) (zeta_k = 0, the paper's undamped beam, gives sigma_k = 0 and
+omega_k = Omega_k). Each term is Re(C_k exp(s_k tau)) with C_k = a_k - i b_k and s_k =
+-sigma_k + i omega_k; |s_k| = Omega_k and the envelope decays, so |d^j/dtau^j term| <=
+R_k Omega_k^j for tau >= 0 (R_k = |C_k|): the bounds below, written for the undamped
+case, hold unchanged with damping. The modal spectrum is one array ``spec`` of shape
+(3, n): rows Omega_k, sigma_k, omega_k (:func:`spectrum`), modes in ascending Omega_k.
 
 Peak search (:func:`peak_abs`) finds max |y| over [0, duration] in three stages.
 
 1. Grid screen. y and y' are evaluated, in single precision with a rigorous rounding
    allowance, on a grid of GRID_PER_PERIOD intervals per period of the fastest mode, from
-   sin/cos tables shared by every strike at the same frequencies and window
+   tables of exp(s_k t) shared by every strike at the same spectrum and window
    (:func:`peak_tables`). On each grid interval of width h the cubic Hermite
    interpolant H of the end values and slopes satisfies |y - H| <= max|y^(4)| h^4 / 384
    <= sum_k R_k Omega_k^4 h^4 / 384 (R_k = hypot(a_k, b_k)), so max|H| plus that remainder
@@ -43,7 +48,7 @@ M >= max|y| / (1 + rtol) - noise, where noise = ROUNDOFF_FACTOR * n * eps * sum_
 the rounding of the modal sum. The time of the maximum is found to round-off where the
 maximum is interior and isolated (Newton converges quadratically).
 
-Phasors exp(i Omega_k t) are advanced by rotation, not recomputed: from one grid segment to
+Phasors exp(s_k t) are advanced by multiplication, not recomputed: from one grid segment to
 the next by one multiplication, re-anchored with exact sin/cos every ``REANCHOR``
 segments; down the bisection tree by one rotation per level (at most ``MAX_LEVEL``
 levels). Each rotation adds at most about 2 eps of relative error, so the phasor error
@@ -109,39 +114,50 @@ IMPACT_PULSE = IMPACT_MODELS.index("pulse")
 
 
 @inline_kernel
-def _phasor_derivatives(a, b, freq, zr, zi, lo, hi):
-    # y, y', y'' of modes lo..hi-1 at a point whose phasors are (zr, zi) =
-    # (cos, sin)(Omega_k t).
+def _phasor(spec, k, t):
+    # exp(s_k t) = exp(-sigma_k t) (cos, sin)(omega_k t): mode k's phasor at time t.
+    g = math.exp(-spec[1, k] * t)
+    x = spec[2, k] * t
+    return g * math.cos(x), g * math.sin(x)
+
+
+@inline_kernel
+def _phasor_derivatives(a, b, spec, zr, zi, lo, hi):
+    # y, y', y'' of modes lo..hi-1 at a point whose phasors are (zr, zi) = exp(s_k t),
+    # s_k = -sigma_k + i omega_k: each term is Re(C_k z_k), C_k = a_k - i b_k, and
+    # d/dt multiplies C_k z_k by s_k.
     y = 0.0
     yp = 0.0
     ypp = 0.0
     for k in range(lo, hi):
+        sg = spec[1, k]
+        w = spec[2, k]
         p = a[k] * zr[k] + b[k] * zi[k]
+        q = a[k] * zi[k] - b[k] * zr[k]
         y += p
-        yp += freq[k] * (b[k] * zr[k] - a[k] * zi[k])
-        ypp -= freq[k] * freq[k] * p
+        yp -= sg * p + w * q
+        ypp += (sg * sg - w * w) * p + 2.0 * sg * w * q
     return y, yp, ypp
 
 
 @kernel
-def _polish(a, b, freq, t0, lo, hi, zr, zi):
+def _polish(a, b, spec, t0, lo, hi, zr, zi):
     # Newton on y' = 0 from t0, kept inside [lo, hi]. Returns (y, y', y'') at the last
     # accepted point, the point, and the number of evaluations. Quadratic convergence:
     # once a step is below 1e-7 of the bracket, the next is at round-off, and the value
     # is taken there. The phasors (work arrays zr, zi) are computed exactly at t0 and then
-    # rotated by each step; for a step with max Omega_k |s| < SMALL_PHASE the rotation uses
-    # the Taylor series of cos and sin to order 5 (truncation below 1e-17), otherwise sin
-    # and cos are evaluated anew.
+    # multiplied by exp(s_k step) for each step; for a step with max Omega_k |step| <
+    # SMALL_PHASE (|s_k| = Omega_k) that factor is the Taylor series of exp to order 5
+    # (truncation below 1e-17), otherwise the phasors are evaluated anew.
     n = a.shape[0]
     t = t0
     fastest = 0.0
     for k in range(n):
-        zr[k] = math.cos(freq[k] * t)
-        zi[k] = math.sin(freq[k] * t)
-        fastest = max(fastest, freq[k])
+        zr[k], zi[k] = _phasor(spec, k, t)
+        fastest = max(fastest, spec[0, k])
     scale = hi - lo
     evaluations = 1
-    y, yp, ypp = _phasor_derivatives(a, b, freq, zr, zi, 0, n)
+    y, yp, ypp = _phasor_derivatives(a, b, spec, zr, zi, 0, n)
     for _ in range(NEWTON_STEPS):
         if ypp == 0.0:
             break
@@ -152,18 +168,16 @@ def _polish(a, b, freq, t0, lo, hi, zr, zi):
         t = tn
         if fastest * abs(step) < SMALL_PHASE:
             for k in range(n):
-                x = freq[k] * step
-                x2 = x * x
-                c = 1.0 - x2 * (0.5 - x2 / 24.0)
-                s = x * (1.0 - x2 * (1.0 / 6.0 - x2 / 120.0))
-                r = zr[k] * c - zi[k] * s
-                zi[k] = zi[k] * c + zr[k] * s
+                x = complex(-spec[1, k] * step, spec[2, k] * step)
+                e = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0
+                                                                      + x / 120.0))))
+                r = zr[k] * e.real - zi[k] * e.imag
+                zi[k] = zi[k] * e.real + zr[k] * e.imag
                 zr[k] = r
         else:
             for k in range(n):
-                zr[k] = math.cos(freq[k] * t)
-                zi[k] = math.sin(freq[k] * t)
-        y, yp, ypp = _phasor_derivatives(a, b, freq, zr, zi, 0, n)
+                zr[k], zi[k] = _phasor(spec, k, t)
+        y, yp, ypp = _phasor_derivatives(a, b, spec, zr, zi, 0, n)
         evaluations += 1
         if abs(step) <= 1e-7 * scale:
             break
@@ -171,36 +185,65 @@ def _polish(a, b, freq, t0, lo, hi, zr, zi):
 
 
 @kernel
-def peak_tables(freq, duration):
-    """Tables shared by every peak search over one window at one set of frequencies.
+def spectrum(freq, zeta):
+    """Modal spectrum of the kernels: undamped and damped frequencies, decay rates.
 
     Parameters
     ----------
     freq : ndarray, shape (n,)
-        Angular frequencies [rad/s], ascending.
+        Undamped angular frequencies Omega_k [rad/s], > 0, ascending.
+    zeta : ndarray, shape (n,)
+        Modal damping ratios, in [0, 1).
+
+    Returns
+    -------
+    ndarray, shape (3, n)
+        Rows: Omega_k, sigma_k = zeta_k Omega_k [1/s], omega_k = Omega_k sqrt(1 - zeta_k^2)
+        [rad/s]. Mode k's free response is exp(-sigma_k t) (A cos omega_k t + B sin
+        omega_k t); |s_k| = Omega_k for s_k = -sigma_k + i omega_k, so every bound of the
+        undamped search holds with Omega_k.
+    """
+    n = freq.shape[0]
+    spec = np.empty((3, n))
+    for k in range(n):
+        spec[0, k] = freq[k]
+        spec[1, k] = zeta[k] * freq[k]
+        spec[2, k] = freq[k] * math.sqrt((1.0 - zeta[k]) * (1.0 + zeta[k]))
+    return spec
+
+
+@kernel
+def peak_tables(spec, duration):
+    """Tables shared by every peak search over one window at one modal spectrum.
+
+    Parameters
+    ----------
+    spec : ndarray, shape (3, n)
+        Modal spectrum (:func:`spectrum`), modes in ascending Omega_k.
     duration : float
         Window length [s].
 
     Returns
     -------
     tables : ndarray, shape (2, max(2 n, 3))
-        Row 0: (cos, sin)(Omega_k G h) in columns 0..n-1 and n..2n-1, the phasor step
-        from one grid segment to the next; row 1: h, the number of grid intervals in the
-        window, and G, in columns 0, 1, 2.
+        Row 0: exp(s_k G h) (real and imaginary parts in columns 0..n-1 and n..2n-1),
+        the phasor step from one grid segment to the next; row 1: h, the number of grid
+        intervals in the window, and G, in columns 0, 1, 2.
     grid : ndarray of float32, shape (2 n, G + 1)
-        Rows 0..n-1: cos(Omega_k t_j); rows n..2n-1: sin(Omega_k t_j) on one segment
+        Rows 0..n-1 and n..2n-1: real and imaginary parts of exp(s_k t_j) on one segment
         t_j = j h, j = 0..G, in single precision for the grid screen.
-    rot : ndarray, shape (MAX_LEVEL + 1, 2, n)
-        (cos, sin)(Omega_k d_l) for the half-widths d_l = h / 2^(l + 1) of the bisection.
+    rot : ndarray, shape (MAX_LEVEL + 1, 4, n)
+        exp(s_k d_l) (rows 0, 1: real, imaginary) and exp(-s_k d_l) (rows 2, 3) for the
+        half-widths d_l = h / 2^(l + 1) of the bisection.
     half : ndarray, shape (MAX_LEVEL + 1,)
         d_l [s].
     split : ndarray of int, shape (MAX_LEVEL + 1,)
         Number of modes with Omega_k d_l < SPLIT_PHASE: the low/high split of the bound.
     """
-    n = freq.shape[0]
-    fastest = freq[0]
+    n = spec.shape[1]
+    fastest = spec[0, 0]
     for k in range(n):
-        fastest = max(fastest, freq[k])
+        fastest = max(fastest, spec[0, k])
     intervals = max(1, int(math.ceil(duration * fastest * GRID_PER_PERIOD / (2.0 * math.pi))))
     h = duration / intervals
     g = min(intervals, max(64, SEGMENT_ENTRIES // n))
@@ -208,23 +251,23 @@ def peak_tables(freq, duration):
     grid = np.empty((2 * n, g + 1), dtype=np.float32)
     for k in range(n):
         for j in range(g + 1):
-            grid[k, j] = math.cos(freq[k] * (j * h))
-            grid[n + k, j] = math.sin(freq[k] * (j * h))
-        tables[0, k] = math.cos(freq[k] * (g * h))
-        tables[0, n + k] = math.sin(freq[k] * (g * h))
+            c, s = _phasor(spec, k, j * h)
+            grid[k, j] = c
+            grid[n + k, j] = s
+        tables[0, k], tables[0, n + k] = _phasor(spec, k, g * h)
     tables[1, 0] = h
     tables[1, 1] = intervals
     tables[1, 2] = g
-    rot = np.empty((MAX_LEVEL + 1, 2, n))
+    rot = np.empty((MAX_LEVEL + 1, 4, n))
     half = np.empty(MAX_LEVEL + 1)
     split = np.zeros(MAX_LEVEL + 1, dtype=np.int64)
     for lvl in range(MAX_LEVEL + 1):
         d = h / 2.0 ** (lvl + 1)
         half[lvl] = d
         for k in range(n):
-            rot[lvl, 0, k] = math.cos(freq[k] * d)
-            rot[lvl, 1, k] = math.sin(freq[k] * d)
-            if freq[k] * d < SPLIT_PHASE:
+            rot[lvl, 0, k], rot[lvl, 1, k] = _phasor(spec, k, d)
+            rot[lvl, 2, k], rot[lvl, 3, k] = _phasor(spec, k, -d)
+            if spec[0, k] * d < SPLIT_PHASE:
                 split[lvl] += 1
     return tables, grid, rot, half, split
 
@@ -278,14 +321,14 @@ def _quadratic_max(y, yp, ypp, d):
 
 
 @inline_kernel
-def _node(a, b, freq, zr, zi, d, lvl, split, cons, tail):
+def _node(a, b, spec, zr, zi, d, lvl, split, cons, tail):
     # Value y at a node whose phasors are (zr, zi), and the upper bound of |y| on the
     # interval of half-width d around it (module docstring), with the low/high split
     # taken after ``split`` modes and after all of them.
     n = a.shape[0]
     row = 3 * lvl + 1
-    ys, yps, ypps = _phasor_derivatives(a, b, freq, zr, zi, 0, split)
-    yr, ypr, yppr = _phasor_derivatives(a, b, freq, zr, zi, split, n)
+    ys, yps, ypps = _phasor_derivatives(a, b, spec, zr, zi, 0, split)
+    yr, ypr, yppr = _phasor_derivatives(a, b, spec, zr, zi, split, n)
     y = ys + yr
     yp = yps + ypr
     ypp = ypps + yppr
@@ -336,7 +379,7 @@ def _hermite_max(y0, y1, m0, m1, h):
 
 
 @kernel
-def _bisect(a, b, freq, t0, rtol, noise, best, tbest, rot, half, split, work):
+def _bisect(a, b, spec, t0, rtol, noise, best, tbest, rot, half, split, work):
     # Branch and bound on the grid interval [t0, t0 + h]: returns the new (best, tbest,
     # evaluations).
     n = a.shape[0]
@@ -349,11 +392,11 @@ def _bisect(a, b, freq, t0, rtol, noise, best, tbest, rot, half, split, work):
     ci = floats[5]
     cons = floats[8:]
     tc = t0 + half[0]
+    freq = spec[0]
     _fill_level(0, half[0], freq, radius, cons, ready)
     for k in range(n):
-        zr[k] = math.cos(freq[k] * tc)
-        zi[k] = math.sin(freq[k] * tc)
-    y, ub = _node(a, b, freq, zr, zi, half[0], 0, split[0], cons, tail)
+        zr[k], zi[k] = _phasor(spec, k, tc)
+    y, ub = _node(a, b, spec, zr, zi, half[0], 0, split[0], cons, tail)
     evaluations = 1
     if abs(y) > best:
         best = abs(y)
@@ -381,12 +424,13 @@ def _bisect(a, b, freq, t0, rtol, noise, best, tbest, rot, half, split, work):
             zr[k] = stack[top, 3 + k]
             zi[k] = stack[top, 3 + n + k]
         for side in range(2):
+            # Left child: phasors times exp(-s_k d) (rows 2, 3); right: exp(s_k d).
             sgn = -1.0 if side == 0 else 1.0
+            r = 2 if side == 0 else 0
             for k in range(n):
-                s = sgn * rot[lvl, 1, k]
-                cr[k] = zr[k] * rot[lvl, 0, k] - zi[k] * s
-                ci[k] = zi[k] * rot[lvl, 0, k] + zr[k] * s
-            y, ub = _node(a, b, freq, cr, ci, d, lvl, split[lvl], cons, tail)
+                cr[k] = zr[k] * rot[lvl, r, k] - zi[k] * rot[lvl, r + 1, k]
+                ci[k] = zi[k] * rot[lvl, r, k] + zr[k] * rot[lvl, r + 1, k]
+            y, ub = _node(a, b, spec, cr, ci, d, lvl, split[lvl], cons, tail)
             evaluations += 1
             t_child = t_parent + sgn * d
             if abs(y) > best:
@@ -404,7 +448,7 @@ def _bisect(a, b, freq, t0, rtol, noise, best, tbest, rot, half, split, work):
 
 
 @kernel
-def _resolve(a, b, freq, duration, rtol, noise, best, tbest, ncand, h, third, rot, half,
+def _resolve(a, b, spec, duration, rtol, noise, best, tbest, ncand, h, third, rot, half,
              split, work):
     # Settle the stored candidate intervals, highest bound first, until none can beat
     # ``best``: Newton from the interpolant's maximum (it usually lands on the
@@ -422,7 +466,7 @@ def _resolve(a, b, freq, duration, rtol, noise, best, tbest, ncand, h, third, ro
             break
         t0 = candidates[c, 0]
         start = min(duration, t0 + candidates[c, 2] * h)
-        y, yp, ypp, t, e = _polish(a, b, freq, start, max(0.0, t0 - h),
+        y, yp, ypp, t, e = _polish(a, b, spec, start, max(0.0, t0 - h),
                                    min(duration, t0 + 2.0 * h), work[0][4], work[0][5])
         evaluations += e
         if abs(y) > best:
@@ -438,15 +482,16 @@ def _resolve(a, b, freq, duration, rtol, noise, best, tbest, ncand, h, third, ro
             radius = 3.0 * abs(ypp) / third
             if t - radius <= t0 and t0 + h <= t + radius:
                 continue
-        best, tbest, e = _bisect(a, b, freq, t0, rtol, noise, best, tbest, rot, half, split,
+        best, tbest, e = _bisect(a, b, spec, t0, rtol, noise, best, tbest, rot, half, split,
                                  work)
         evaluations += e
     return best, tbest, evaluations
 
 
 @kernel
-def _peak_search(a, b, freq, duration, rtol, tables, grid, rot, half, split, work):
+def _peak_search(a, b, spec, duration, rtol, tables, grid, rot, half, split, work):
     n = a.shape[0]
+    freq = spec[0]
     floats, stack, samples, candidates, ready = work
     radius = floats[0]
     tail = floats[1]
@@ -473,6 +518,9 @@ def _peak_search(a, b, freq, duration, rtol, tables, grid, rot, half, split, wor
     intervals = int(tables[1, 1])
     g = int(tables[1, 2])
     noise = ROUNDOFF_FACTOR * n * _EPS * total
+    undamped = True
+    for k in range(n):
+        undamped = undamped and spec[1, k] == 0.0
     slope_sum = 0.0
     for k in range(n):
         slope_sum += radius[k] * freq[k]
@@ -510,8 +558,7 @@ def _peak_search(a, b, freq, duration, rtol, tables, grid, rot, half, split, wor
         elif seg % REANCHOR == 0:
             ts = j0 * h
             for k in range(n):
-                c = math.cos(freq[k] * ts)
-                s = math.sin(freq[k] * ts)
+                c, s = _phasor(spec, k, ts)
                 ar[k] = a[k] * c + b[k] * s
                 br[k] = b[k] * c - a[k] * s
         else:
@@ -524,12 +571,12 @@ def _peak_search(a, b, freq, duration, rtol, tables, grid, rot, half, split, wor
         for j in range(m + 1):
             y[j] = zero
             yp[j] = zero
-        sine_only = True
+        sine_only = undamped
         for k in range(n):
             sine_only = sine_only and ar[k] == 0.0
         if sine_only:
-            # Pure sine terms (a beam at rest before impact, first segment): half the
-            # work, two modes per pass over the samples to halve the loads and stores.
+            # Pure sine terms, undamped (a beam at rest before impact, first segment): half
+            # the work, two modes per pass over the samples to halve the loads and stores.
             for k in range(0, n - 1, 2):
                 b0 = np.float32(br[k])
                 b1 = np.float32(br[k + 1])
@@ -554,8 +601,9 @@ def _peak_search(a, b, freq, duration, rtol, tables, grid, rot, half, split, wor
             for k in range(n):
                 ak = np.float32(ar[k])
                 bk = np.float32(br[k])
-                wa = np.float32(freq[k] * ar[k])
-                wb = np.float32(freq[k] * br[k])
+                # y' = Re(A_k s_k z): (omega br - sigma ar) Re z - (omega ar + sigma br) Im z.
+                wa = np.float32(spec[2, k] * ar[k] + spec[1, k] * br[k])
+                wb = np.float32(spec[2, k] * br[k] - spec[1, k] * ar[k])
                 c0 = grid[k]
                 s0 = grid[n + k]
                 for j in range(m + 1):
@@ -588,7 +636,7 @@ def _peak_search(a, b, freq, duration, rtol, tables, grid, rot, half, split, wor
             if ub <= thr + hermite:
                 continue
             if ncand == CANDIDATES:
-                v, t, e = _resolve(a, b, freq, duration, rtol, noise, max(best, floor), tbest,
+                v, t, e = _resolve(a, b, spec, duration, rtol, noise, max(best, floor), tbest,
                                    ncand, h, third, rot, half, split, work)
                 evaluations += e
                 if v > max(best, floor):  # found by exact evaluation
@@ -604,28 +652,28 @@ def _peak_search(a, b, freq, duration, rtol, tables, grid, rot, half, split, wor
     zr = floats[4]
     zi = floats[5]
     for k in range(n):
-        zr[k] = math.cos(freq[k] * tfloor)
-        zi[k] = math.sin(freq[k] * tfloor)
-    y0, _, _ = _phasor_derivatives(a, b, freq, zr, zi, 0, n)
+        zr[k], zi[k] = _phasor(spec, k, tfloor)
+    y0, _, _ = _phasor_derivatives(a, b, spec, zr, zi, 0, n)
     evaluations += 1
     if abs(y0) > best:
         best = abs(y0)
         tbest = tfloor
-    best, tbest, e = _resolve(a, b, freq, duration, rtol, noise, best, tbest, ncand, h, third,
+    best, tbest, e = _resolve(a, b, spec, duration, rtol, noise, best, tbest, ncand, h, third,
                               rot, half, split, work)
     return best, tbest, evaluations + e
 
 
 @kernel
-def peak_abs(a, b, freq, duration, rtol):
+def peak_abs(a, b, spec, duration, rtol):
     """Maximum of |y(tau)| over [0, duration] and the time at which it occurs.
 
     Parameters
     ----------
     a, b : ndarray, shape (n,)
-        Cosine and sine amplitudes of the response [output unit].
-    freq : ndarray, shape (n,)
-        Angular frequencies Omega_k [rad/s], > 0, ascending.
+        Amplitudes of the response y = sum_k exp(-sigma_k tau) (a_k cos omega_k tau +
+        b_k sin omega_k tau) [output unit].
+    spec : ndarray, shape (3, n)
+        Modal spectrum (:func:`spectrum`): Omega_k > 0 ascending, sigma_k, omega_k.
     duration : float
         Window length [s], >= 0.
     rtol : float
@@ -640,13 +688,13 @@ def peak_abs(a, b, freq, duration, rtol):
     evaluations : int
         Number of modal-sum evaluations (a cost measure).
     """
-    tables, grid, rot, half, split = peak_tables(freq, duration)
+    tables, grid, rot, half, split = peak_tables(spec, duration)
     work = _workspace(a.shape[0], tables)
-    return _peak_search(a, b, freq, duration, rtol, tables, grid, rot, half, split, work)
+    return _peak_search(a, b, spec, duration, rtol, tables, grid, rot, half, split, work)
 
 
 @parallel_kernel
-def evaluate_series(coef, modal, freq, tau, out):
+def evaluate_series(coef, modal, spec, tau, out):
     """Linear outputs of the free responses of many strikes at given times.
 
     Parameters
@@ -656,21 +704,22 @@ def evaluate_series(coef, modal, freq, tau, out):
         deflection, the root moment, or the deflection at p positions).
     modal : ndarray, shape (N, 2, n)
         Modal displacement eta0 and velocity etadot0 of each strike just after impact.
-    freq : ndarray, shape (n,)
-        Rotating angular frequencies [rad/s].
+    spec : ndarray, shape (3, n)
+        Modal spectrum (:func:`spectrum`).
     tau : ndarray, shape (m,)
         Times since impact [s].
     out : ndarray, shape (N, p, m)
         Written with the outputs.
     """
-    n = freq.shape[0]
+    n = spec.shape[1]
     for s in prange(modal.shape[0]):
         for j in range(tau.shape[0]):
             for p in range(coef.shape[0]):
                 out[s, p, j] = 0.0
             for k in range(n):
-                x = freq[k] * tau[j]
-                mode = modal[s, 0, k] * math.cos(x) + modal[s, 1, k] / freq[k] * math.sin(x)
+                c, sn = _phasor(spec, k, tau[j])
+                eta = modal[s, 0, k]
+                mode = eta * c + (modal[s, 1, k] + spec[1, k] * eta) / spec[2, k] * sn
                 for p in range(coef.shape[0]):
                     out[s, p, j] += coef[p, k] * mode
 
@@ -695,8 +744,118 @@ def _times(matrix, vector, out):
         out[j] = acc
 
 
+@kernel
+def advance(spec, eta, etadot, tau, eta_out, etadot_out):
+    """Free response of every mode from (eta, eta') over tau [s] (any sign) into the outputs.
+
+    eta(tau) = exp(-sigma tau) (eta cos omega tau + (eta' + sigma eta) / omega sin omega tau).
+    """
+    for k in range(spec.shape[1]):
+        c, sn = _phasor(spec, k, tau)
+        sg = spec[1, k]
+        w = spec[2, k]
+        b = (etadot[k] + sg * eta[k]) / w
+        e0 = eta[k]
+        eta_out[k] = e0 * c + b * sn
+        etadot_out[k] = etadot[k] * c - (w * e0 + sg * b) * sn
+
+
+@kernel
+def amplitudes(spec, c, eta, etadot, a, b):
+    """Amplitudes (a, b) of the output c . eta of the free response from (eta, eta')."""
+    for k in range(spec.shape[1]):
+        a[k] = c[k] * eta[k]
+        b[k] = c[k] * (etadot[k] + spec[1, k] * eta[k]) / spec[2, k]
+
+
+@kernel
+def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, eta, etadot, coef,
+                 horizon, after, maxima):
+    """One impact of a particle on the beam in its current state, by the chosen model.
+
+    Parameters
+    ----------
+    impact : ndarray, shape (6,)
+        Impact model (see :func:`strike_batch`).
+    spec : ndarray, shape (3, n)
+        Modal spectrum.
+    p : ndarray, shape (n,)
+        V^T phi(a) at the impact point; ``inverse_mass`` = |p|^2 [1/kg].
+    mass, restitution : float
+        Particle mass [kg] and coefficient of restitution.
+    ydot : float
+        Particle velocity relative to the rigid motion of the point [m/s]; the approach
+        speed is p . eta' - ydot.
+    eta, etadot : ndarray, shape (n,)
+        Modal state at the start of the impact.
+    coef : ndarray, shape (2, n)
+        Output coefficients (tip deflection, root moment).
+    horizon : float
+        Longest impact phase followed [s].
+    after : ndarray, shape (2, n)
+        Written: modal state at the end of the impact phase.
+    maxima : ndarray, shape (2, 2)
+        Written: (max |output|, time since the start) during the phase (0 when instantaneous).
+
+    Returns
+    -------
+    duration : float
+        Impact phase [s] (0 for the rigid impact, or when the point does not approach).
+    dv : float
+        Change of the particle's velocity [m/s].
+    impulse : float
+        Impulse on the particle [N s].
+    """
+    n = spec.shape[1]
+    code = int(impact[0])
+    relative = -ydot
+    for k in range(n):
+        relative += p[k] * etadot[k]
+        after[0, k] = eta[k]
+        after[1, k] = etadot[k]
+    maxima[:, :] = 0.0
+    if not relative > 0.0:
+        return 0.0, 0.0, 0.0
+    if code == IMPACT_CONTACT:
+        end, ydot_end = contact_phase(
+            spec, p, mass, impact[1], contact_damping(restitution, impact[1], mass), eta,
+            etadot, ydot, coef, horizon, after, maxima)
+        return end, ydot_end - ydot, mass * (ydot_end - ydot)
+    if code == IMPACT_PULSE:
+        impulse = mass * (1.0 + restitution) * relative
+        width = pulse_width(impact[3], mass, impact[4], impact[5], relative)
+        end = pulse_phase(spec[0], p, int(impact[2]), width, impulse, eta, etadot, coef,
+                          horizon, after, maxima)
+        return end, (1.0 + restitution) * relative, impulse
+    impulse, dv = restitution_impulse(relative, 0.0, mass, restitution, inverse_mass)
+    for k in range(n):
+        after[1, k] -= impulse * p[k]
+    return 0.0, dv, impulse
+
+
+@kernel
+def window_peak(spec, c, eta, etadot, start, duration, rtol, tables, grid, rot, half, split,
+                work, a, b, back):
+    """max |c . eta| of the free response from (eta, eta') at ``start`` over [start, duration].
+
+    The response is extended back to 0 and searched with the window's shared tables; when
+    the extension's maximum falls before ``start`` (only possible for start > 0), the
+    interval is searched on its own (own tables). ``a``, ``b`` (n,) and ``back`` (2, n)
+    are work buffers. Returns (peak, its time from 0).
+    """
+    advance(spec, eta, etadot, -start, back[0], back[1])
+    amplitudes(spec, c, back[0], back[1], a, b)
+    peak, tau, _ = _peak_search(a, b, spec, duration, rtol, tables, grid, rot, half, split,
+                                work)
+    if tau < start:
+        amplitudes(spec, c, eta, etadot, a, b)
+        peak, tau, _ = peak_abs(a, b, spec, duration - start, rtol)
+        tau += start
+    return peak, tau
+
+
 @parallel_kernel
-def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, state, rtol,
+def strike_batch(model, impact, vectors, mass_matrix, table, spec, coef, strikes, state, rtol,
                  duration, want, out, modal):
     """Impact and closed-form response of many strikes at one speed.
 
@@ -717,8 +876,10 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
         Modal mass matrix M [kg].
     table : ndarray, shape (4, n)
         Eigenfunction table (see :mod:`bladestrike.modes`).
-    outputs : ndarray, shape (3, n)
-        Rows: rotating frequencies [rad/s], tip coefficients, root-moment coefficients.
+    spec : ndarray, shape (3, n)
+        Modal spectrum (:func:`spectrum`): rotating frequencies and modal damping.
+    coef : ndarray, shape (2, n)
+        Output coefficients: tip deflection, root moment.
     strikes : ndarray, shape (4, N)
         Rows: location a [m], mass m [kg], restitution e, particle velocity v_m [m/s].
     state : ndarray, shape (S, 2, n)
@@ -731,13 +892,13 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
     want : ndarray of bool, shape (2,)
         Peak searches to run: (tip deflection, root moment).
     out : ndarray, shape (N_COLUMNS, N)
-        Written: beam velocity, particle velocity, impulse, energy, max |tip|,
-        its time since impact, max |root moment|, its time (peaks left NaN when
-        not wanted), contact duration (0 for the rigid impact).
+        Written: beam velocity, particle velocity, impulse, energy (at the end of the
+        impact), max |tip|, its time since impact, max |root moment|, its time (peaks left
+        NaN when not wanted), contact duration (0 for the rigid impact).
     modal : ndarray, shape (K, 2, n)
         Written when K = N: modal initial conditions (eta0, etadot0) of the free response
-        after impact, referred to the impact instant (for the contact model, the free
-        response after the contact extended back to its start).
+        after impact, referred to the impact instant (for the contact and pulse models,
+        the free response after the impact phase extended back to its start).
     """
     n = vectors.shape[0]
     count = strikes.shape[1]
@@ -745,11 +906,7 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
     hub = model[1]
     length = model[2]
     rigid = model[3]
-    freq = outputs[0]
-    code = int(impact[0])
-    stiffness = impact[1]
-    pulse_shape = int(impact[2])
-    tables, grid, rot, half, split = peak_tables(freq, duration)
+    tables, grid, rot, half, split = peak_tables(spec, duration)
     blocks = (count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK
     for blk in prange(blocks):
         # Buffers allocated once per block: allocation inside the strike loop would make
@@ -758,7 +915,8 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
         buf = np.empty((7, n))
         phi, p, eta0, etadot0, a, b, mq = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6]
         after = np.empty((2, n))
-        contact_max = np.zeros((2, 2))
+        back = np.empty((2, n))
+        phase_max = np.zeros((2, 2))
         for i in range(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK)):
             location = strikes[0, i]
             eval_phi_at(table, location / length, phi)
@@ -767,7 +925,8 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
             inverse_mass = 0.0
             for k in range(n):
                 inverse_mass += p[k] * p[k]
-            approach = rigid * omega * (hub + location)
+            v_rigid = rigid * omega * (hub + location)
+            approach = v_rigid
             if state.shape[0] > 0:
                 # eta = V^T M q: modal coordinates of the pre-impact state.
                 _times(mass_matrix, state[i, 0], mq)
@@ -779,43 +938,16 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
             else:
                 eta0[:] = 0.0
                 etadot0[:] = 0.0
-            mass = strikes[1, i]
-            vm = strikes[3, i]
-            t_end = 0.0
-            contact_max[:, :] = 0.0
-            impulse = 0.0
-            particle_after = vm
-            if code == IMPACT_CONTACT and approach > vm:
-                ydot0 = vm - rigid * omega * (hub + location)
-                t_end, ydot_end = contact_phase(
-                    freq, p, mass, stiffness, contact_damping(strikes[2, i], stiffness, mass),
-                    eta0, etadot0, ydot0, outputs[1:], duration, after, contact_max)
-                impulse = mass * (ydot_end - ydot0)
-                particle_after = vm + impulse / mass
-            elif code == IMPACT_PULSE and approach > vm:
-                relative = approach - vm
-                impulse = mass * (1.0 + strikes[2, i]) * relative
-                particle_after = vm + (1.0 + strikes[2, i]) * relative
-                width = pulse_width(impact[3], mass, impact[4], impact[5], relative)
-                t_end = pulse_phase(freq, p, pulse_shape, width, impulse, eta0, etadot0,
-                                    outputs[1:], duration, after, contact_max)
-            elif code == IMPACT_RESTITUTION:
-                impulse, particle_after = restitution_impulse(
-                    approach, vm, mass, strikes[2, i], inverse_mass)
-                for k in range(n):
-                    etadot0[k] -= impulse * p[k]
-            if t_end > 0.0:
-                # The free response from t_end, extended back to the start of the impact.
-                for k in range(n):
-                    cs = math.cos(freq[k] * t_end)
-                    sn = math.sin(freq[k] * t_end)
-                    eta0[k] = after[0, k] * cs - after[1, k] / freq[k] * sn
-                    etadot0[k] = after[0, k] * freq[k] * sn + after[1, k] * cs
+            t_end, dv, impulse = impact_phase(
+                impact, spec, p, inverse_mass, strikes[1, i], strikes[2, i],
+                strikes[3, i] - v_rigid, eta0, etadot0, coef, duration, after, phase_max)
+            # The free response from t_end, extended back to the start of the impact.
+            advance(spec, after[0], after[1], -t_end, eta0, etadot0)
             energy = 0.0
             for k in range(n):
-                energy += 0.5 * (etadot0[k] * etadot0[k] + freq[k] * freq[k] * eta0[k] * eta0[k])
+                energy += 0.5 * (after[1, k] ** 2 + (spec[0, k] * after[0, k]) ** 2)
             out[COL_BEAM_VELOCITY, i] = approach
-            out[COL_PARTICLE_VELOCITY, i] = particle_after
+            out[COL_PARTICLE_VELOCITY, i] = strikes[3, i] + dv
             out[COL_IMPULSE, i] = impulse
             out[COL_ENERGY, i] = energy
             out[COL_CONTACT_DURATION, i] = t_end
@@ -829,22 +961,11 @@ def strike_batch(model, impact, vectors, mass_matrix, table, outputs, strikes, s
                     out[col, i] = np.nan
                     out[col + 1, i] = np.nan
                     continue
-                c = outputs[1 + w]
-                for k in range(n):
-                    a[k] = c[k] * eta0[k]
-                    b[k] = c[k] * etadot0[k] / freq[k]
-                peak, tau, _ = _peak_search(a, b, freq, duration, rtol, tables, grid, rot,
-                                            half, split, work)
-                if tau < t_end:
-                    # The extension's maximum falls inside the contact phase: search the
-                    # free phase on its own (own tables; rare).
-                    for k in range(n):
-                        a[k] = c[k] * after[0, k]
-                        b[k] = c[k] * after[1, k] / freq[k]
-                    peak, tau, _ = peak_abs(a, b, freq, duration - t_end, rtol)
-                    tau += t_end
-                if contact_max[w, 0] > peak:
-                    peak = contact_max[w, 0]
-                    tau = contact_max[w, 1]
+                peak, tau = window_peak(spec, coef[w], after[0], after[1], t_end, duration,
+                                        rtol, tables, grid, rot, half, split, work, a, b,
+                                        back)
+                if phase_max[w, 0] > peak:
+                    peak = phase_max[w, 0]
+                    tau = phase_max[w, 1]
                 out[col, i] = peak
                 out[col + 1, i] = tau

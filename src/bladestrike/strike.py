@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel, validation
-from .contact import contact_series
+from .contact import phase_series
 from .impact import contact_damping
 from .impact_model import ImpactModel
 from .modes import mode_shapes, mode_table
@@ -49,7 +49,7 @@ def _column(name, value, count, check):
 def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
                 window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
                 state=None, modal=False, linear_limit=validation.DEFAULT_LINEAR_LIMIT,
-                impact="restitution"):
+                impact="restitution", damping=0.0):
     """Impact and response of a batch of strikes on one rotating beam.
 
     Parameters
@@ -84,6 +84,9 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         a contact spring and dashpot whose dashpot gives the particle the restitution e
         against a rigid target (e >= 1e-3); or a soft-body force pulse of impulse
         m (1 + e) v.
+    damping : float or array_like, shape (n,)
+        Modal damping ratio zeta of every rotating mode, or one per mode, in [0, 0.99]
+        (default 0, the paper's undamped beam). Not available with the pulse model.
 
     Returns
     -------
@@ -117,6 +120,7 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     window = validation.positive("window", window, "s")
     peak_rtol = validation.peak_rtol(peak_rtol)
     linear_limit = validation.linear_limit(linear_limit)
+    spec = solution_spectrum(solution, damping, impact)
     for p in peaks:
         validation.choice("peaks", p, PEAKS)
     if state is None:
@@ -133,13 +137,12 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         state_arr = np.ascontiguousarray(state_arr)
     model = np.array([solution.omega, beam.hub_radius, L,
                       1.0 if solution.direction == "chordwise" else 0.0])
-    outputs = np.vstack([solution.frequencies, solution.tip_coefficients,
-                         solution.root_moment_coefficients])
+    coef = output_coefficients(solution)
     want = np.array([p in peaks for p in PEAKS])
     out = np.empty((kernel.N_COLUMNS, count))
     modal_arr = np.empty((count if modal else 0, 2, n))
     kernel.strike_batch(model, impact.array(), np.ascontiguousarray(solution.vectors),
-                        np.ascontiguousarray(solution.quad.M), mode_table(n), outputs,
+                        np.ascontiguousarray(solution.quad.M), mode_table(n), spec, coef,
                         strikes, state_arr, peak_rtol, window, want, out, modal_arr)
     result = {
         "beam_velocity": out[kernel.COL_BEAM_VELOCITY],
@@ -159,7 +162,26 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     return result
 
 
-def response_series(solution, modal, coef, tau):
+def output_coefficients(solution):
+    """Kernel output coefficients, shape (2, n): tip deflection, root moment."""
+    return np.ascontiguousarray(np.vstack([solution.tip_coefficients,
+                                           solution.root_moment_coefficients]))
+
+
+def solution_spectrum(solution, damping=0.0, impact=None):
+    """Kernel modal spectrum (:func:`bladestrike.kernel.spectrum`) of a rotating solution.
+
+    ``damping`` is validated (one ratio or one per mode, in [0, 0.99]); the pulse model
+    (``impact``) has no damped closed form and refuses damping > 0.
+    """
+    zeta = validation.damping(damping, solution.n)
+    if impact is not None and ImpactModel.of(impact).kind == "pulse" and zeta.any():
+        raise ValueError("damping must be 0 with impact = 'pulse' (its Duhamel closed form is "
+                         "undamped); use impact = 'restitution' or 'contact' for a damped beam")
+    return kernel.spectrum(solution.frequencies, zeta)
+
+
+def response_series(solution, modal, coef, tau, damping=0.0):
     """Linear outputs of many free responses at given times (parallel over strikes).
 
     Parameters
@@ -173,6 +195,8 @@ def response_series(solution, modal, coef, tau):
         ``solution.root_moment_coefficients[None]`` or ``solution.shape_coefficients(x)``.
     tau : array_like, shape (m,)
         Times since impact [s], >= 0.
+    damping : float or array_like
+        Modal damping ratios (as in :func:`strike_many`).
 
     Returns
     -------
@@ -184,7 +208,7 @@ def response_series(solution, modal, coef, tau):
     modal = np.ascontiguousarray(modal, dtype=float)
     coef = np.ascontiguousarray(coef, dtype=float)
     out = np.empty((modal.shape[0], coef.shape[0], tau.size))
-    kernel.evaluate_series(coef, modal, solution.frequencies, tau, out)
+    kernel.evaluate_series(coef, modal, solution_spectrum(solution, damping), tau, out)
     return out
 
 
@@ -224,6 +248,8 @@ class StrikeResult:
         Duration of the contact phase or force pulse [s] (0 for the rigid impact).
     phase : tuple or None
         (kernel, arguments) evaluating the outputs during the contact phase or pulse.
+    damping : ndarray, shape (n,)
+        Modal damping ratios.
     """
 
     solution: RotatingSolution
@@ -247,6 +273,7 @@ class StrikeResult:
     impact: ImpactModel = ImpactModel()
     contact_duration: float = 0.0
     phase: tuple = None
+    damping: np.ndarray = 0.0
 
     def _series(self, coef, t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -256,7 +283,7 @@ class StrikeResult:
         out = np.zeros((coef.shape[0], t.size))
         free = tau >= self.contact_duration
         modal = np.stack([self.eta0, self.etadot0])[None]
-        out[:, free] = response_series(self.solution, modal, coef, tau[free])[0]
+        out[:, free] = response_series(self.solution, modal, coef, tau[free], self.damping)[0]
         during = (tau >= 0.0) & ~free
         if during.any():
             part = np.empty((coef.shape[0], int(during.sum())))
@@ -282,14 +309,16 @@ class StrikeResult:
         return self._series(self.solution.shape_coefficients(x), [t])[:, 0]
 
     def modal_energy(self):
-        """Vibration energy of each rotating mode after impact [J], shape (n,)."""
+        """Vibration energy of each rotating mode just after impact [J], shape (n,)
+        (for the contact and pulse models: of the free response extended back to the
+        impact's start)."""
         w = self.solution.frequencies
         return 0.5 * (self.etadot0**2 + (w * self.eta0) ** 2)
 
 
 def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=DEFAULT_WINDOW,
            particle_velocity=0.0, state=None, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-           linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution"):
+           linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution", damping=0.0):
     """One strike on a rotating beam: impulse, energy, maxima and the free response.
 
     Parameters are those of :func:`strike_many` for a single strike, plus ``time``,
@@ -309,8 +338,9 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         state = np.asarray(state, dtype=float)[None]
     r = strike_many(solution, location, mass, restitution, particle_velocity, window=window,
                     peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True,
-                    linear_limit=linear_limit, impact=impact)
+                    linear_limit=linear_limit, impact=impact, damping=damping)
     impact = ImpactModel.of(impact)
+    zeta = validation.damping(damping, solution.n)
     exceeded = bool(r.get("linear_validity_exceeded", [False])[0])
     L = solution.beam.length
     if exceeded:
@@ -333,11 +363,11 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         linear_limit=float(linear_limit), linear_validity_exceeded=exceeded, impact=impact,
         contact_duration=float(r["contact_duration"][0]),
         phase=_phase(solution, impact, location, mass, restitution, particle_velocity, state,
-                     r["impulse"][0], r["beam_velocity"][0]))
+                     r["impulse"][0], r["beam_velocity"][0], zeta), damping=zeta)
 
 
 def _phase(solution, impact, location, mass, restitution, particle_velocity, state, impulse,
-           beam_velocity):
+           beam_velocity, zeta):
     # The kernel and arguments that evaluate one strike's outputs during its contact phase
     # or force pulse (None for the rigid impact, or when nothing touched the beam).
     if impact.kind == "restitution" or impulse == 0.0:
@@ -355,9 +385,9 @@ def _phase(solution, impact, location, mass, restitution, particle_velocity, sta
     if impact.kind == "contact":
         rigid = solution.omega * (solution.beam.hub_radius + location) \
             if solution.direction == "chordwise" else 0.0
-        return contact_series, (freq, p, float(mass), k,
-                                contact_damping(float(restitution), k, float(mass)), eta[0],
-                                eta[1], float(particle_velocity) - rigid)
+        return phase_series, (kernel.spectrum(freq, zeta), p, float(mass), k,
+                              contact_damping(float(restitution), k, float(mass)), eta[0],
+                              eta[1], float(particle_velocity) - rigid, True)
     width = pulse_width(duration, float(mass), density, aspect,
                         beam_velocity - float(particle_velocity))
     return pulse_series, (freq, p, int(shape), width, float(impulse), eta[0], eta[1])

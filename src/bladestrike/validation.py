@@ -151,3 +151,25 @@ def section(name):
     except ValueError as exc:
         text = str(exc)
         raise ValueError(text if text.startswith("[") else f"{name}.{text}") from None
+
+
+#: Largest modal damping ratio accepted: the closed forms are those of underdamped modes.
+MAX_DAMPING = 0.99
+
+
+def damping(value, n):
+    """Modal damping ratios zeta_k as an array of shape (n,), each in [0, MAX_DAMPING].
+
+    ``value`` is one ratio for every mode or a sequence of n ratios (mode 1 first).
+    """
+    arr = np.asarray(value, dtype=float) if not isinstance(value, (str, bool)) else None
+    if arr is None or arr.ndim > 1 or (arr.ndim == 1 and arr.size != n):
+        raise ValueError(f"damping must be one ratio or a list of {n} ratios (one per mode), "
+                         f"each in [0, {MAX_DAMPING:g}], got {value!r}")
+    arr = np.broadcast_to(arr, (n,)).copy()
+    bad = ~(np.isfinite(arr) & (arr >= 0.0) & (arr <= MAX_DAMPING))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"damping of mode {k + 1} must be in [0, {MAX_DAMPING:g}] (a modal "
+                         f"damping ratio), got {arr[k]!r}")
+    return arr
