@@ -22,12 +22,12 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from . import __version__
-from .outputs import COLUMNS
+from .outputs import COLUMNS, STRIKE_COLUMNS
 from .rotating import rotating_solution
-from .sampling import BLOCK, draw
+from .sampling import BLOCK, draw, draw_flock
 from .scene import seed_value, strike_count
 from .store import Store
-from .strike import strike_many
+from .strike import sequence_many, strike_many
 
 #: Default strikes per chunk file (a multiple of the random block size).
 DEFAULT_CHUNK = 8 * BLOCK
@@ -44,43 +44,121 @@ def _solution(scene, omega):
     return rotating_solution(scene.beam, scene.modes, float(omega), scene.direction)
 
 
+def _speed_groups(omega):
+    # (speed, row selection) per distinct rotor speed.
+    if not omega.size:
+        return []
+    if np.all(omega == omega[0]):
+        return [(omega[0], slice(None))]
+    speeds, inverse = np.unique(omega, return_inverse=True)
+    return [(w, np.flatnonzero(inverse == g)) for g, w in enumerate(speeds)]
+
+
 def compute_rows(scene, seed, start, stop):
-    """Columns (dict of arrays) of strikes ``start .. stop - 1``: inputs and requested outputs."""
+    """Columns (dict of arrays) of rows ``start .. stop - 1``: inputs and requested outputs.
+
+    A row is a strike, or for a sequence scene (:attr:`Scene.sequence`) a realization; a
+    scene with ``strike_table`` also gets the key ``"_strikes"``: the per-strike columns
+    of :data:`bladestrike.outputs.STRIKE_COLUMNS`.
+    """
     p = draw(scene.distributions, seed, start, stop)
     n = stop - start
     cols = {"strike_id": np.arange(start, stop, dtype=np.int64)}
     cols.update({k: p[k] for k in INPUT_COLUMNS[1:]})
     out = {c: np.empty(n, dtype=COLUMNS[c].dtype) for c in scene.columns}
-    if scene.distributions["omega"].is_constant:
-        groups = [(p["omega"][0], slice(None))] if n else []
-    else:
-        speeds, inverse = np.unique(p["omega"], return_inverse=True)
-        groups = [(w, np.flatnonzero(inverse == g)) for g, w in enumerate(speeds)]
-    for omega, idx in groups:
+    if scene.sequence:
+        _sequence_rows(scene, seed, start, stop, p, cols, out)
+        return cols
+    for omega, idx in _speed_groups(p["omega"]):
         r = strike_many(_solution(scene, omega), p["location"][idx], p["mass"][idx],
                         p["restitution"][idx], scene.particle_velocity, window=scene.window,
                         peak_rtol=scene.peak_rtol, peaks=scene.peaks,
-                        linear_limit=scene.linear_limit, impact=scene.impact)
-        r["time_of_max"] = p["time"][idx] + r.pop("time_of_max_tip")
-        r["time_of_max_root_moment"] = p["time"][idx] + r.pop("time_of_max_root")
+                        linear_limit=scene.linear_limit, impact=scene.impact,
+                        damping=scene.damping)
+        _times_to_absolute(r, p["time"][idx])
         for c in scene.columns:
             out[c][idx] = r[c]
     cols.update(out)
     return cols
 
 
+def _times_to_absolute(r, time):
+    r["time_of_max"] = time + r.pop("time_of_max_tip")
+    r["time_of_max_root_moment"] = time + r.pop("time_of_max_root")
+
+
+def _sequence_rows(scene, seed, start, stop, p, cols, out):
+    # Realizations: their strikes (one at the realization's time, or a flock), the
+    # sequence kernel per rotor speed, and the per-strike table when asked for.
+    n = stop - start
+    if scene.flock is None:
+        starts = np.arange(n + 1, dtype=np.int64)
+        strikes = {"arrival": np.zeros(n), "location": p["location"], "mass": p["mass"],
+                   "restitution": p["restitution"]}
+    else:
+        starts, strikes = draw_flock(scene.flock, scene.distributions, seed, start, stop)
+        counts = np.diff(starts)
+        first = np.minimum(starts[:-1], max(starts[-1] - 1, 0))
+        for k in ("location", "mass", "restitution"):
+            cols[k] = np.where(counts > 0, strikes[k][first] if starts[-1] else np.nan, np.nan)
+    counts = np.diff(starts)
+    owner = np.repeat(np.arange(n), counts)
+    per = {k: np.empty(starts[-1]) for k in ("beam_velocity", "impulse", "particle_velocity")}
+    per["contacts"] = np.empty(starts[-1], dtype=np.int64)
+    for omega, idx in _speed_groups(p["omega"]):
+        rows = np.arange(n)[idx]
+        sel = np.flatnonzero(np.isin(owner, rows)) if not isinstance(idx, slice) \
+            else slice(None)
+        sub = np.concatenate([[0], np.cumsum(counts[rows])]).astype(np.int64)
+        r = sequence_many(_solution(scene, omega), sub, strikes["arrival"][sel],
+                          strikes["location"][sel], strikes["mass"][sel],
+                          strikes["restitution"][sel], scene.particle_velocity,
+                          window=scene.window, peak_rtol=scene.peak_rtol, peaks=scene.peaks,
+                          recontact=scene.recontact, linear_limit=scene.linear_limit,
+                          impact=scene.impact, damping=scene.damping)
+        _times_to_absolute(r, p["time"][idx])
+        for c in scene.columns:
+            out[c][idx] = r[c]
+        for k, v in r["per_strike"].items():
+            per[k][sel] = v
+    cols.update(out)
+    if scene.strike_table:
+        cols["_strikes"] = {
+            "strike_id": (owner + start).astype(np.int64),
+            "strike": np.arange(starts[-1], dtype=np.int64) - starts[owner],
+            "time": p["time"][owner] + strikes["arrival"],
+            "location": strikes["location"], "mass": strikes["mass"],
+            "restitution": strikes["restitution"], **per}
+
+
+def _fields(columns, names):
+    import pyarrow as pa
+
+    return [pa.field(name, pa.from_numpy_dtype(np.dtype(columns[name].dtype)), nullable=False,
+                     metadata={"unit": columns[name].unit,
+                               "description": columns[name].description})
+            for name in names]
+
+
+def strike_schema():
+    """The Parquet schema of a sequence campaign's per-strike table."""
+    import pyarrow as pa
+
+    return pa.schema(_fields(STRIKE_COLUMNS, tuple(STRIKE_COLUMNS)))
+
+
 def arrow_schema(scene, seed, strikes):
     """The Parquet schema: every column with its dtype, unit and meaning, plus provenance."""
     import pyarrow as pa
 
-    fields = []
-    for name in INPUT_COLUMNS + scene.columns:
-        col = COLUMNS[name]
-        fields.append(pa.field(name, pa.from_numpy_dtype(np.dtype(col.dtype)), nullable=False,
-                               metadata={"unit": col.unit, "description": col.description}))
+    fields = _fields(COLUMNS, INPUT_COLUMNS + scene.columns)
     omega = scene.distributions["omega"]
     modal = {"modes": scene.modes, "direction": scene.direction, **scene.impact.describe(),
-             "omega": omega.describe()}
+             "omega": omega.describe(), "damping": list(scene.damping)}
+    if scene.sequence:
+        modal["recontact"] = None if scene.recontact is None else {
+            "angle": scene.recontact.angle, "max_contacts": scene.recontact.max_contacts}
+        modal["flock"] = None if scene.flock is None else scene.flock.describe()
     if omega.is_constant:
         modal["frequencies_hz"] = _solution(scene, omega.p["value"]).frequencies_hz.tolist()
     meta = {"bladestrike.version": __version__, "bladestrike.scene": scene.text,
@@ -190,7 +268,7 @@ def _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progres
     if not old:
         store.write_text(MANIFEST, json.dumps(manifest, indent=2) + "\n")
     for name in store.names():
-        if name.startswith(".part-"):
+        if name.startswith(".") and name.endswith(".part"):
             store.remove(name)
     chunks = -(-strikes // chunk_size)
     todo = [c for c in range(chunks)
@@ -226,14 +304,25 @@ def _chunk_rows(index, chunk_size, strikes):
     return min(chunk_size, strikes - index * chunk_size)
 
 
+def chunk_name_strikes(index):
+    """Per-strike table of chunk ``index`` (``_`` keeps it out of the Parquet dataset)."""
+    return f"_strikes-{chunk_name(index)}"
+
+
 def chunk_table(scene, seed, strikes, chunk_size, index, schema):
-    """The pyarrow Table of chunk ``index``: its strikes' inputs and requested outputs."""
+    """The pyarrow Tables of chunk ``index``: its rows' inputs and requested outputs, and
+    the per-strike table (None unless the scene asks for it)."""
     import pyarrow as pa
 
     start = index * chunk_size
     cols = compute_rows(scene, seed, start, start + _chunk_rows(index, chunk_size, strikes))
-    return pa.Table.from_arrays([_arrow_column(cols[f.name], f.type) for f in schema],
-                                schema=schema)
+    table = pa.Table.from_arrays([_arrow_column(cols[f.name], f.type) for f in schema],
+                                 schema=schema)
+    if "_strikes" not in cols:
+        return table, None
+    per = strike_schema().with_metadata(schema.metadata)
+    return table, pa.Table.from_arrays([_arrow_column(cols["_strikes"][f.name], f.type)
+                                        for f in per], schema=per)
 
 
 def _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done):
@@ -265,12 +354,19 @@ def _arrow_column(values, arrow_type):
     return pa.Array.from_buffers(arrow_type, len(data), [None, pa.py_buffer(data)])
 
 
-def write_chunk(store, table, index):
-    """Write chunk ``index`` atomically; returns its number of rows."""
+def write_chunk(store, tables, index):
+    """Write chunk ``index`` (the pair of :func:`chunk_table`) atomically; returns its rows.
+
+    The per-strike table is written first: a chunk whose main file exists is complete.
+    """
     # No dictionary encoding: every value of a Monte Carlo column is distinct, so the
     # dictionary attempt only costs time (it made writing 3.5x slower) and space. Snappy
     # writes about 1.6x faster than zstd for 4 % larger files of these random doubles.
-    store.write_table(table, chunk_name(index), compression="snappy", use_dictionary=False)
+    table, per = tables
+    options = {"compression": "snappy", "use_dictionary": False}
+    if per is not None:
+        store.write_table(per, chunk_name_strikes(index), **options)
+    store.write_table(table, chunk_name(index), **options)
     return table.num_rows
 
 
@@ -308,9 +404,22 @@ def read_campaign(out):
     return df.sort_values("strike_id", ignore_index=True)
 
 
+def read_strikes(out):
+    """The per-strike table of a sequence campaign (``strike_table = true``), by strike."""
+    import pyarrow as pa
+
+    store = Store(out)
+    files = [n for n in store.names() if n.startswith("_strikes-part-")]
+    if not files:
+        raise ValueError(f"{out} holds no per-strike table (the scene needs [outputs] "
+                         f"strike_table = true and a sequence campaign)")
+    df = pa.concat_tables([store.read_table(f) for f in files]).to_pandas()
+    return df.sort_values(["strike_id", "strike"], ignore_index=True)
+
+
 def is_complete(out):
     return Store(out).exists(SUCCESS)
 
 
-__all__ = ["run_campaign", "read_campaign", "compute_rows", "arrow_schema", "chunk_table",
-           "write_chunk", "DEFAULT_CHUNK", "is_complete"]
+__all__ = ["run_campaign", "read_campaign", "read_strikes", "compute_rows", "arrow_schema",
+           "chunk_table", "write_chunk", "DEFAULT_CHUNK", "is_complete"]

@@ -13,6 +13,7 @@ import warnings
 
 from . import __version__, validation
 from .beam import Beam
+from .impact_model import DEFAULT_MAX_CONTACTS, DEFAULT_RECONTACT_ANGLE
 
 EXIT_USAGE = 2
 
@@ -86,6 +87,18 @@ def build_parser():
     p.add_argument("--linear-limit", type=float, default=validation.DEFAULT_LINEAR_LIMIT,
                    help="warn when the max tip deflection exceeds this fraction of L, in "
                         "(0, 1] (default 0.1)")
+    p.add_argument("--damping", type=float, nargs="+", default=[0.0], metavar="ZETA",
+                   help="modal damping ratio of every mode, or one per mode, in [0, 0.99] "
+                        "(default 0, as the paper; not with --impact pulse)")
+    p.add_argument("--recontact", action="store_true",
+                   help="follow the particle after the impact: re-contacts, and sticking "
+                        "for small e (not with --impact pulse); JSON adds contacts and "
+                        "contact_times")
+    p.add_argument("--recontact-angle", type=float, default=None,
+                   help="hub rotation [rad] after the first impact for which the particle "
+                        f"is followed, in (0, pi/2] (default {DEFAULT_RECONTACT_ANGLE:g})")
+    p.add_argument("--max-contacts", type=int, default=None,
+                   help=f"most contacts followed (default {DEFAULT_MAX_CONTACTS})")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     _beam_flags(p)
     p.set_defaults(func=_cmd_strike)
@@ -159,7 +172,7 @@ def _cmd_modes(args):
 
 
 def _cmd_strike(args):
-    from .impact_model import ImpactModel
+    from .impact_model import ImpactModel, Recontact
     from .outputs import COLUMNS, STRIKE_JSON_KEYS
     from .rotating import rotating_solution
     from .strike import strike
@@ -168,12 +181,18 @@ def _cmd_strike(args):
     impact = ImpactModel(args.impact, contact_stiffness=args.contact_stiffness,
                          pulse_shape=args.pulse_shape, pulse_duration=args.pulse_duration)
     sol = rotating_solution(beam, args.modes, args.omega, args.direction)
+    if not args.recontact and (args.recontact_angle, args.max_contacts) != (None, None):
+        raise ValueError("--recontact-angle and --max-contacts need --recontact")
+    angle = DEFAULT_RECONTACT_ANGLE if args.recontact_angle is None else args.recontact_angle
+    most = DEFAULT_MAX_CONTACTS if args.max_contacts is None else args.max_contacts
+    follow = Recontact(angle, most) if args.recontact else False
+    damping = args.damping[0] if len(args.damping) == 1 else args.damping
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         r = strike(sol, args.location, args.mass, args.restitution, time=args.time,
                    window=args.window, particle_velocity=args.particle_velocity,
                    peak_rtol=args.peak_rtol, linear_limit=args.linear_limit,
-                   impact=impact)
+                   impact=impact, damping=damping, recontact=follow)
     for w in caught:
         print(f"bladestrike: warning: {w.message}", file=sys.stderr)
     values = {"frequencies_hz": sol.frequencies_hz.tolist(), "beam_velocity": r.beam_velocity,
@@ -181,6 +200,9 @@ def _cmd_strike(args):
               "energy": r.energy, "max_tip_deflection": r.max_tip_deflection,
               "time_of_max": r.time_of_max, "max_root_moment": r.max_root_moment}
     assert tuple(values) == STRIKE_JSON_KEYS
+    if args.recontact:
+        values["contacts"] = r.contacts
+        values["contact_times"] = list(r.contact_times)
     if args.json:
         print(json.dumps(values))
         return
@@ -196,6 +218,12 @@ def _cmd_strike(args):
     for key in STRIKE_JSON_KEYS[1:]:
         col = COLUMNS[key]
         print(f"  {key:22s} {values[key]:14.8g} {col.unit:6s} {col.description}")
+    if args.recontact:
+        print(f"  {'contacts':22s} {r.contacts:14d}        at t = "
+              + ", ".join(f"{t:.6g}" for t in r.contact_times) + " s")
+        if r.recontact_truncated:
+            print(f"  note: the particle was still in reach of the beam when it was dropped "
+                  f"({angle:g} rad of rotation or {most} contacts)")
     print(f"  {'max_root_moment time':22s} {r.time_of_max_root_moment:14.8g} s      "
           f"absolute time of max_root_moment")
     if r.impulse == 0.0:

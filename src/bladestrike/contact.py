@@ -12,7 +12,8 @@ rigid displacement of the point (the rigid speed is constant, so it drops out):
 
 from eta, eta' of the pre-impact state, y = p . eta (contact starts at delta = 0) and
 y' = v_m - v_rigid; sigma_k = zeta_k Omega_k is the modal damping (0 in the paper). The
-dashpot is set from the requested e as c = 2 zeta sqrt(k_c m), with zeta the damping ratio whose rigid-wall restitution (force criterion) is e
+dashpot is set from the requested e as c = 2 zeta sqrt(k_c m), with zeta the damping ratio
+whose rigid-wall restitution (force criterion) is e
 (:func:`bladestrike.impact.contact_damping_ratio`): e is the particle's coefficient of
 restitution against a rigid target, and what the flexible beam gives back is the result.
 
@@ -27,7 +28,8 @@ tensile (F <= 0): the particle then leaves with the point's velocity.
 
 Closed form. Each phase is linear, z' = A z, with z = (eta, y, eta', y') (2N entries,
 N = n + 1) in contact and z = (eta, eta') (N = n) when sticking; A = W diag(s) W^-1
-(complex eigen-decomposition, LAPACK through numba), so z(t) = Re W (exp(s t) * beta), beta = W^-1 z(0), and every linear quantity (the force, the
+(complex eigen-decomposition, LAPACK through numba), so z(t) = Re W (exp(s t) * beta),
+beta = W^-1 z(0), and every linear quantity (the force, the
 tip deflection, the root moment) is Re sum_j g_j exp(s_j t).
 
 End of a phase: the first t > 0 where F = 0, found on a grid of SAMPLES_PER_PERIOD steps
@@ -218,7 +220,7 @@ def _series(g, s, t):
 def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, coef, horizon,
            state_out, maxima):
     # One contact or sticking phase: its end, the state there (eta, eta' into state_out)
-    # and the output maxima; returns (end, y' at the end).
+    # and the output maxima; returns (end, y' and y at the end).
     n = spec.shape[1]
     N = n + 1 if particle else n
     s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle)
@@ -314,13 +316,16 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, co
         state_out[0, k] = a0
         state_out[1, k] = a1
     ydot_end = 0.0
+    y_end = 0.0
     if particle:
         for j in range(m):
             ydot_end += (w[N + n, j] * ez[j]).real
+            y_end += (w[n, j] * ez[j]).real
     else:
         for k in range(n):
             ydot_end += p[k] * state_out[1, k]
-    return end, ydot_end
+            y_end += p[k] * state_out[0, k]
+    return end, ydot_end, y_end
 
 
 @kernel
@@ -351,8 +356,9 @@ def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef,
     -------
     duration : float
         Contact duration t_e [s].
-    ydot_end : float
-        y' at the end of contact [m/s].
+    ydot_end, y_end : float
+        y' [m/s] and y [m] at the end of contact (the penetration p . eta - y there is not
+        0 when the dashpot ends the contact).
     """
     return _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, True, coef,
                   horizon, state_out, maxima)
@@ -364,8 +370,8 @@ def sticking_phase(spec, p, mass, eta0, etadot0, coef, horizon, state_out, maxim
 
     Parameters are those of :func:`contact_phase` (``eta0``, ``etadot0``: the state just
     after the plastic impact, when particle and point move together). Returns the phase's
-    duration [s] and the particle's velocity relative to the rigid motion when it leaves,
-    p . eta' [m/s].
+    duration [s] and the particle's velocity and displacement relative to the rigid motion
+    when it leaves, p . eta' [m/s] and p . eta [m].
     """
     return _phase(spec, p, mass, 0.0, 0.0, eta0, etadot0, 0.0, False, coef, horizon,
                   state_out, maxima)

@@ -91,3 +91,55 @@ class ImpactModel:
                     "projectile_density": self.projectile_density,
                     "projectile_aspect": self.projectile_aspect}
         return {"impact": "restitution"}
+
+
+#: Default rotation angle [rad] for which a particle is followed after its first impact:
+#: flying straight from radius R it drifts R (1 / cos(angle) - 1), 2 % of R at 0.2 rad.
+DEFAULT_RECONTACT_ANGLE = 0.2
+#: Default cap on the contacts of one particle.
+DEFAULT_MAX_CONTACTS = 100
+
+
+@dataclass(frozen=True)
+class Recontact:
+    """Following the particle after an impact (:mod:`bladestrike.sequence`).
+
+    Parameters
+    ----------
+    angle : float
+        Rotation angle of the hub [rad], in (0, pi/2], for which the particle is followed
+        after its first impact; beyond it the assumption that the particle stays at the
+        radius of its impact point no longer holds (default 0.2 rad: a radial drift of 2 %).
+    max_contacts : int
+        Contacts of one particle followed, in [1, 100000] (default 100).
+    """
+
+    angle: float = DEFAULT_RECONTACT_ANGLE
+    max_contacts: int = DEFAULT_MAX_CONTACTS
+
+    def __post_init__(self):
+        angle = validation.finite("recontact_angle", self.angle)
+        if not 0.0 < angle <= np.pi / 2:
+            raise ValueError(f"recontact_angle must be in (0, pi/2] [rad], got {self.angle!r}")
+        if isinstance(self.max_contacts, bool) or not isinstance(self.max_contacts, int) \
+                or not 1 <= self.max_contacts <= 100000:
+            raise ValueError(f"max_contacts must be an integer in [1, 100000], got "
+                             f"{self.max_contacts!r}")
+
+    @classmethod
+    def of(cls, value):
+        """None (off) for False or None, defaults for True, or the Recontact given."""
+        if value is None or value is False:
+            return None
+        if value is True:
+            return cls()
+        if isinstance(value, cls):
+            return value
+        raise ValueError(f"recontact must be True, False or a Recontact, got {value!r}")
+
+    @staticmethod
+    def array(value):
+        """The kernel's ``follow`` argument for a Recontact or None (off)."""
+        if value is None:
+            return np.array([0.0, DEFAULT_RECONTACT_ANGLE, 1.0])
+        return np.array([1.0, float(value.angle), float(value.max_contacts)])

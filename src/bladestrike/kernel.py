@@ -803,6 +803,10 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, eta, et
         Impact phase [s] (0 for the rigid impact, or when the point does not approach).
     dv : float
         Change of the particle's velocity [m/s].
+    dy : float
+        Change over the phase of the particle's displacement relative to the rigid motion,
+        minus that of the point (0 but for the contact model, whose dashpot ends the
+        contact at a penetration).
     impulse : float
         Impulse on the particle [N s].
     """
@@ -815,22 +819,25 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, eta, et
         after[1, k] = etadot[k]
     maxima[:, :] = 0.0
     if not relative > 0.0:
-        return 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0
     if code == IMPACT_CONTACT:
-        end, ydot_end = contact_phase(
+        end, ydot_end, y_end = contact_phase(
             spec, p, mass, impact[1], contact_damping(restitution, impact[1], mass), eta,
             etadot, ydot, coef, horizon, after, maxima)
-        return end, ydot_end - ydot, mass * (ydot_end - ydot)
+        u_end = 0.0
+        for k in range(n):
+            u_end += p[k] * after[0, k]
+        return end, ydot_end - ydot, mass * (ydot_end - ydot), y_end - u_end
     if code == IMPACT_PULSE:
         impulse = mass * (1.0 + restitution) * relative
         width = pulse_width(impact[3], mass, impact[4], impact[5], relative)
         end = pulse_phase(spec[0], p, int(impact[2]), width, impulse, eta, etadot, coef,
                           horizon, after, maxima)
-        return end, (1.0 + restitution) * relative, impulse
+        return end, (1.0 + restitution) * relative, impulse, 0.0
     impulse, dv = restitution_impulse(relative, 0.0, mass, restitution, inverse_mass)
     for k in range(n):
         after[1, k] -= impulse * p[k]
-    return 0.0, dv, impulse
+    return 0.0, dv, impulse, 0.0
 
 
 @kernel
@@ -938,7 +945,7 @@ def strike_batch(model, impact, vectors, mass_matrix, table, spec, coef, strikes
             else:
                 eta0[:] = 0.0
                 etadot0[:] = 0.0
-            t_end, dv, impulse = impact_phase(
+            t_end, dv, impulse, _ = impact_phase(
                 impact, spec, p, inverse_mass, strikes[1, i], strikes[2, i],
                 strikes[3, i] - v_rigid, eta0, etadot0, coef, duration, after, phase_max)
             # The free response from t_end, extended back to the start of the impact.

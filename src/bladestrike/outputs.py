@@ -40,6 +40,27 @@ COLUMNS = {c.name: c for c in (
     Column("linear_validity_exceeded", "bool", "1",
            "max_tip_deflection exceeds the linear-validity limit ([model].linear_limit "
            "times L, default 10 % of L): the small-deflection model is not valid"),
+    Column("contacts", "int64", "1",
+           "number of contacts of the realization's particles with the beam (re-contacts "
+           "included)"),
+    Column("strikes", "int64", "1", "number of strikes in the realization"),
+    Column("recontact_truncated", "bool", "1",
+           "a particle was dropped while it could still meet the beam: at the rotation "
+           "angle [model].recontact_angle after its first impact, or at max_contacts"),
+)}
+
+#: Columns of a sequence campaign's per-strike table (``_strikes-part-*.parquet``).
+STRIKE_COLUMNS = {c.name: c for c in (
+    Column("strike_id", "int64", "1", "realization (row) the strike belongs to"),
+    Column("strike", "int64", "1", "strike number within its realization, by arrival"),
+    Column("time", "float64", "s", "absolute arrival time of the strike"),
+    Column("location", "float64", "m", "impact location a from the root"),
+    Column("mass", "float64", "kg", "particle mass m"),
+    Column("restitution", "float64", "1", "coefficient of restitution e"),
+    Column("beam_velocity", "float64", "m/s", "impact-point velocity at the strike's arrival"),
+    Column("impulse", "float64", "N s", "total impulse of the strike's contacts"),
+    Column("particle_velocity", "float64", "m/s", "particle velocity after its last contact"),
+    Column("contacts", "int64", "1", "number of contacts of the strike's particle"),
 )}
 
 #: Keys of ``bladestrike strike --json``, in order (DESIGN.md section 4).

@@ -223,3 +223,145 @@ def draw(distributions, seed, start, stop):
                 values = d.sample(rng, BLOCK)
             out[name][lo - start:hi - start] = values[lo - b0:hi - b0]
     return out
+
+
+#: Largest number of strikes in one realization of a flock.
+MAX_FLOCK = 1000
+#: Largest mean of a Poisson strike count (P(N > MAX_FLOCK) < 1e-300 below it).
+MAX_POISSON_MEAN = 100.0
+
+
+@dataclass(frozen=True)
+class Flock:
+    """Several strikes per realization: how many, and when in the window.
+
+    Attributes
+    ----------
+    count : tuple
+        ("constant", k), ("poisson", mean) or ("empirical", values, weights): the number
+        of strikes of a realization (integers in [0, MAX_FLOCK]).
+    arrival : Distribution
+        Arrival time of each strike after the realization's start [s], inside the window;
+        the strikes of a realization are sorted by arrival. A Poisson count with uniform
+        arrivals is a Poisson process over the arrival interval.
+    """
+
+    count: tuple
+    arrival: Distribution
+
+    def describe(self):
+        kind = self.count[0]
+        if kind == "constant":
+            text = f"{self.count[1]}"
+        elif kind == "poisson":
+            text = f"poisson(mean={self.count[1]:g})"
+        else:
+            text = f"empirical(values={list(self.count[1])}, weights={list(self.count[2])})"
+        return {"count": text, "arrival": self.arrival.describe()}
+
+    def sample_counts(self, rng, size):
+        """``size`` strike counts (int64) drawn from ``rng``."""
+        kind = self.count[0]
+        if kind == "constant":
+            return np.full(size, self.count[1], dtype=np.int64)
+        if kind == "poisson":
+            return np.minimum(rng.poisson(self.count[1], size), MAX_FLOCK).astype(np.int64)
+        values = np.asarray(self.count[1], dtype=np.int64)
+        w = np.asarray(self.count[2], dtype=float)
+        return values[rng.choice(values.size, size=size, p=w / w.sum())]
+
+
+def _count_value(key, value):
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_FLOCK:
+        raise ValueError(f"{key} must be an integer in [0, {MAX_FLOCK}], got {value!r}")
+    return value
+
+
+def parse_flock(table, window):
+    """Validate a scene's [flock] table (keys ``count``, ``arrival``) for a window [s]."""
+    validation.known_keys("[flock]", table, ("count", "arrival"))
+    for key in ("count", "arrival"):
+        if key not in table:
+            raise ValueError(f"[flock].{key} is required")
+    value = table["count"]
+    if not isinstance(value, dict):
+        count = ("constant", _count_value("[flock].count", value))
+    else:
+        dist = validation.choice("[flock].count.dist", value.get("dist"),
+                                 ("constant", "poisson", "empirical"))
+        keys = {"constant": ("value",), "poisson": ("mean",),
+                "empirical": ("values", "weights")}[dist]
+        validation.known_keys("[flock].count", value, ("dist",) + keys)
+        if dist == "constant":
+            count = ("constant", _count_value("[flock].count.value", value.get("value")))
+        elif dist == "poisson":
+            mean = validation.finite("[flock].count.mean", value.get("mean", math.nan)) \
+                if "mean" in value else None
+            if mean is None or not 0.0 < mean <= MAX_POISSON_MEAN:
+                raise ValueError(f"[flock].count.mean must be in (0, {MAX_POISSON_MEAN:g}], "
+                                 f"got {value.get('mean')!r}")
+            count = ("poisson", mean)
+        else:
+            values = value.get("values")
+            if not isinstance(values, list) or not values:
+                raise ValueError("[flock].count.values must be a non-empty list of integers")
+            values = tuple(_count_value("[flock].count.values", v) for v in values)
+            weights = value.get("weights", [1.0] * len(values))
+            if not isinstance(weights, list) or len(weights) != len(values):
+                raise ValueError(f"[flock].count.weights must be {len(values)} numbers >= 0 "
+                                 f"with a positive sum")
+            weights = tuple(validation.finite("[flock].count.weights", w) for w in weights)
+            if min(weights) < 0 or sum(weights) <= 0:
+                raise ValueError(f"[flock].count.weights must be {len(values)} numbers >= 0 "
+                                 f"with a positive sum")
+            count = ("empirical", values, weights)
+    arrival = parse_distribution("[flock].arrival", table["arrival"], 0.0, window)
+    if arrival.support()[1] >= window:
+        raise ValueError(f"[flock].arrival: {arrival.describe()} can produce values up to "
+                         f"{arrival.support()[1]:g}, not inside the window [0, {window:g}) s")
+    return Flock(count, arrival)
+
+
+#: Per-strike parameters of a flock, in stream order.
+FLOCK_PARAMETERS = ("arrival", "location", "mass", "restitution")
+
+
+def draw_flock(flock, distributions, seed, start, stop):
+    """Strikes of realizations ``start .. stop - 1`` of a flock campaign.
+
+    Block b of realizations draws from ``PCG64(SeedSequence(seed, spawn_key=(b, 1)))``
+    (independent of the realizations' own stream): the counts of the whole block, then
+    arrival, location, mass and restitution of all its strikes, in that order. A
+    realization's strikes therefore depend only on the seed and its index.
+
+    Returns
+    -------
+    starts : ndarray of int64, shape (stop - start + 1,)
+        Realization r's strikes are the entries starts[r] .. starts[r + 1] - 1.
+    strikes : dict of ndarray
+        ``arrival, location, mass, restitution`` per strike, sorted by arrival within
+        each realization.
+    """
+    counts = []
+    parts = {name: [] for name in FLOCK_PARAMETERS}
+    for block in range(start // BLOCK, (stop - 1) // BLOCK + 1 if stop > start else 0):
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(
+            seed, spawn_key=(block, 1))))
+        b0 = block * BLOCK
+        n = flock.sample_counts(rng, BLOCK)
+        total = int(n.sum())
+        values = {"arrival": flock.arrival.sample(rng, total)}
+        for name in FLOCK_PARAMETERS[1:]:
+            d = distributions[name]
+            values[name] = np.full(total, d.p["value"]) if d.is_constant else d.sample(rng, total)
+        offsets = np.concatenate([[0], np.cumsum(n)])
+        lo, hi = max(start, b0) - b0, min(stop, b0 + BLOCK) - b0
+        sel = slice(offsets[lo], offsets[hi])
+        owner = np.repeat(np.arange(lo, hi), n[lo:hi])
+        order = np.lexsort((values["arrival"][sel], owner))
+        counts.append(n[lo:hi])
+        for name in FLOCK_PARAMETERS:
+            parts[name].append(values[name][sel][order])
+    counts = np.concatenate(counts) if counts else np.zeros(0, dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return starts, {name: (np.concatenate(v) if v else np.zeros(0)) for name, v in parts.items()}

@@ -7,13 +7,22 @@ TOML schema (every key optional unless marked; unknown keys are refused):
                "pulse"), contact_stiffness (1e5 N/m), pulse_shape ("rect" | "half-sine"),
                pulse_duration [s] (default: projectile length / approach speed),
                projectile_density (950 kg/m^3), projectile_aspect (2), peak_rtol (1e-6),
-               linear_limit (0.1: fraction of L above which a strike is flagged)
+               linear_limit (0.1: fraction of L above which a strike is flagged),
+               damping (0: one modal damping ratio, or a list of one per mode),
+               recontact (false: follow the particle after its impacts),
+               recontact_angle (0.2 rad), max_contacts (100)
     [rotor]    omega                                 number [rad/s] or a distribution (required)
     [window]   duration                              [s] observed after each strike (required)
     [strikes]  count (required), seed (required),
                time, location, mass, restitution     numbers or distributions (required),
                particle_velocity                     number [m/s] (0)
-    [outputs]  columns                               list of output names (required)
+    [flock]    count (strikes per realization: an integer, { dist = "poisson", mean },
+               or { dist = "empirical", values, weights }), arrival (a distribution of
+               each strike's time after the realization's start [s], inside the window):
+               optional; each row is then a realization, its location, mass and
+               restitution those of its first strike
+    [outputs]  columns                               list of output names (required),
+               strike_table (false: also write every strike of a sequence campaign)
 
 The scene's text is kept verbatim: it goes into the Parquet metadata of every chunk.
 """
@@ -25,10 +34,10 @@ from pathlib import Path
 
 from . import validation
 from .beam import Beam
-from .impact_model import ImpactModel
+from .impact_model import ImpactModel, Recontact
 from .outputs import COLUMNS
 from .rotating import check_speed_range
-from .sampling import parse_distribution
+from .sampling import Flock, parse_distribution, parse_flock
 
 #: Output columns a scene may ask for; the peak searches they need.
 OUTPUTS = {
@@ -36,17 +45,22 @@ OUTPUTS = {
     "max_tip_deflection": "tip", "time_of_max": "tip",
     "max_root_moment": "root", "time_of_max_root_moment": "root",
     "linear_validity_exceeded": "tip", "contact_duration": None,
+    "contacts": None, "strikes": None, "recontact_truncated": None,
 }
+
+#: Outputs that only a sequence campaign computes.
+SEQUENCE_OUTPUTS = ("contacts", "strikes", "recontact_truncated")
 
 _SECTIONS = {
     "beam": ("length", "E", "I", "rho", "hub_radius"),
     "model": ("modes", "direction", "impact", "contact_stiffness", "pulse_shape",
               "pulse_duration", "projectile_density", "projectile_aspect", "peak_rtol",
-              "linear_limit"),
+              "linear_limit", "damping", "recontact", "recontact_angle", "max_contacts"),
     "rotor": ("omega",),
     "window": ("duration",),
     "strikes": ("count", "seed", "time", "location", "mass", "restitution", "particle_velocity"),
-    "outputs": ("columns",),
+    "flock": ("count", "arrival"),
+    "outputs": ("columns", "strike_table"),
 }
 
 #: [model] keys of the impact model and the ImpactModel fields they set.
@@ -76,6 +90,17 @@ class Scene:
     particle_velocity: float
     distributions: dict
     columns: tuple
+    damping: tuple = (0.0,)
+    recontact: Recontact = None
+    flock: Flock = None
+    strike_table: bool = False
+
+    @property
+    def sequence(self):
+        """Whether the campaign runs impact sequences (re-contact, flock, or their outputs):
+        then a row is a realization (:mod:`bladestrike.sequence`)."""
+        return (self.recontact is not None or self.flock is not None or self.strike_table
+                or any(c in SEQUENCE_OUTPUTS for c in self.columns))
 
     @property
     def peaks(self):
@@ -124,6 +149,21 @@ def parse_scene(text):
     with validation.section("[model]"):
         impact = ImpactModel(**{_IMPACT_KEYS[k]: v for k, v in model.items()
                                 if k in _IMPACT_KEYS})
+        damping = validation.damping(model.get("damping", 0.0), modes)
+        if impact.kind == "pulse" and damping.any():
+            raise ValueError("damping must be 0 with impact = 'pulse' (its Duhamel closed "
+                             "form is undamped)")
+        follow = model.get("recontact", False)
+        if not isinstance(follow, bool):
+            raise ValueError(f"recontact must be true or false, got {follow!r}")
+        recontact = Recontact(model.get("recontact_angle", Recontact.angle),
+                              model.get("max_contacts", Recontact.max_contacts)) \
+            if follow else None
+        if not follow and ("recontact_angle" in model or "max_contacts" in model):
+            raise ValueError("recontact_angle and max_contacts need recontact = true")
+        if recontact is not None and impact.kind == "pulse":
+            raise ValueError("recontact must be false with impact = 'pulse' (the soft body "
+                             "is consumed by its squash-up)")
     for sec_name, key in (("rotor", "omega"), ("window", "duration"), ("strikes", "count"),
                           ("strikes", "seed"), ("outputs", "columns")):
         if key not in sec[sec_name]:
@@ -157,9 +197,14 @@ def parse_scene(text):
     if len(set(cols)) != len(cols):
         raise ValueError("[outputs].columns lists a column twice")
     assert all(c in COLUMNS for c in OUTPUTS)
+    strike_table = sec["outputs"].get("strike_table", False)
+    if not isinstance(strike_table, bool):
+        raise ValueError(f"[outputs].strike_table must be true or false, got {strike_table!r}")
+    flock = parse_flock(sec["flock"], window) if "flock" in doc else None
     return Scene(text, beam, modes, direction, impact, peak_rtol, linear_limit,
                  window, count, seed,
-                 particle_velocity, dists, tuple(cols))
+                 particle_velocity, dists, tuple(cols), tuple(damping.tolist()), recontact,
+                 flock, strike_table)
 
 
 def load_scene(path):

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel, validation
+from . import kernel, sequence, validation
 from .contact import phase_series
 from .impact import contact_damping
-from .impact_model import ImpactModel
+from .impact_model import ImpactModel, Recontact
 from .modes import mode_shapes, mode_table
 from .pulse import pulse_series, pulse_width
 from .rotating import RotatingSolution
@@ -99,30 +99,14 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         the impact and ``modal`` holds the free response after it, extended back to its
         start.
     """
-    if not isinstance(solution, RotatingSolution):
-        raise ValueError(f"solution must be a RotatingSolution, got {type(solution).__name__}")
+    impact = ImpactModel.of(impact)
+    strikes, window, peak_rtol, linear_limit, spec = _validate(
+        solution, location, mass, restitution, particle_velocity, window, peak_rtol, peaks,
+        linear_limit, impact, damping)
+    count = strikes.shape[1]
     beam = solution.beam
     n = solution.n
-    sizes = {np.size(v) for v in (location, mass, restitution, particle_velocity)} - {1}
-    if len(sizes) > 1:
-        raise ValueError(f"location, mass, restitution and particle_velocity have "
-                         f"incompatible sizes {sorted(sizes)}")
-    count = sizes.pop() if sizes else 1
     L = beam.length
-    strikes = np.empty((4, count))
-    strikes[0] = _column("location", location, count,
-                         lambda nm, v: validation.in_range(nm, v, 0.0, L, "m"))
-    strikes[1] = _column("mass", mass, count, lambda nm, v: validation.positive(nm, v, "kg"))
-    impact = ImpactModel.of(impact)
-    strikes[2] = _column("restitution", restitution, count, lambda nm, v: validation.in_range(
-        nm, v, impact.min_restitution, 1.0))
-    strikes[3] = _column("particle_velocity", particle_velocity, count, validation.finite)
-    window = validation.positive("window", window, "s")
-    peak_rtol = validation.peak_rtol(peak_rtol)
-    linear_limit = validation.linear_limit(linear_limit)
-    spec = solution_spectrum(solution, damping, impact)
-    for p in peaks:
-        validation.choice("peaks", p, PEAKS)
     if state is None:
         state_arr = np.zeros((0, 2, n))
     else:
@@ -135,8 +119,7 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         if not np.all(np.isfinite(state_arr)):
             raise ValueError("state must be finite")
         state_arr = np.ascontiguousarray(state_arr)
-    model = np.array([solution.omega, beam.hub_radius, L,
-                      1.0 if solution.direction == "chordwise" else 0.0])
+    model = _model(solution)
     coef = output_coefficients(solution)
     want = np.array([p in peaks for p in PEAKS])
     out = np.empty((kernel.N_COLUMNS, count))
@@ -159,6 +142,155 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         result["linear_validity_exceeded"] = result["max_tip_deflection"] > linear_limit * L
     if modal:
         result["modal"] = modal_arr
+    return result
+
+
+def _validate(solution, location, mass, restitution, particle_velocity, window, peak_rtol,
+              peaks, linear_limit, impact, damping):
+    # The checks shared by strike_many and sequence_many; the strikes as a (4, N) array.
+    if not isinstance(solution, RotatingSolution):
+        raise ValueError(f"solution must be a RotatingSolution, got {type(solution).__name__}")
+    sizes = {np.size(v) for v in (location, mass, restitution, particle_velocity)} - {1}
+    if len(sizes) > 1:
+        raise ValueError(f"location, mass, restitution and particle_velocity have "
+                         f"incompatible sizes {sorted(sizes)}")
+    count = sizes.pop() if sizes else 1
+    L = solution.beam.length
+    strikes = np.empty((4, count))
+    strikes[0] = _column("location", location, count,
+                         lambda nm, v: validation.in_range(nm, v, 0.0, L, "m"))
+    strikes[1] = _column("mass", mass, count, lambda nm, v: validation.positive(nm, v, "kg"))
+    strikes[2] = _column("restitution", restitution, count, lambda nm, v: validation.in_range(
+        nm, v, impact.min_restitution, 1.0))
+    strikes[3] = _column("particle_velocity", particle_velocity, count, validation.finite)
+    window = validation.positive("window", window, "s")
+    peak_rtol = validation.peak_rtol(peak_rtol)
+    linear_limit = validation.linear_limit(linear_limit)
+    spec = solution_spectrum(solution, damping, impact)
+    for p in peaks:
+        validation.choice("peaks", p, PEAKS)
+    return strikes, window, peak_rtol, linear_limit, spec
+
+
+def _model(solution):
+    # The kernel's ``model`` argument.
+    return np.array([solution.omega, solution.beam.hub_radius, solution.beam.length,
+                     1.0 if solution.direction == "chordwise" else 0.0])
+
+
+def sequence_many(solution, starts, arrival, location, mass, restitution, particle_velocity=0.0,
+                  *, window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
+                  recontact=True, contact_times=0, final_state=False,
+                  linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution",
+                  damping=0.0):
+    """Impact sequences of many realizations on one rotating beam (:mod:`.sequence`).
+
+    Parameters
+    ----------
+    solution : RotatingSolution
+    starts : array_like of int, shape (R + 1,)
+        Realization r holds the strikes starts[r] .. starts[r + 1] - 1 (starts[0] = 0,
+        non-decreasing, starts[R] = S); a realization may hold no strike.
+    arrival : float or array_like, shape (S,)
+        Arrival time of each strike in its realization's window [s], in [0, window),
+        non-decreasing within a realization.
+    location, mass, restitution, particle_velocity
+        Per strike, as in :func:`strike_many`.
+    window : float
+        The realization's window [s], > 0; the beam is at rest at its start.
+    recontact : bool or Recontact
+        Follow each particle after its impacts (re-contacts, sticking); False: each
+        strike is one impact, as in the paper.
+    contact_times : int
+        Number of contact times to return per realization (0: none).
+    final_state : bool
+        Also return the modal state at the window's end (key ``"final_state"``, shape
+        (R, 2, n): eta, eta' in the rotating modes).
+    peak_rtol, peaks, linear_limit, impact, damping
+        As in :func:`strike_many`; re-contact is not modelled for the pulse model (the
+        soft body is consumed by its squash-up).
+
+    Returns
+    -------
+    dict
+        Per realization (shape (R,)): ``beam_velocity`` and ``particle_velocity`` of its
+        first strike (the latter after its last contact; NaN without a strike),
+        ``impulse`` (total), ``energy`` (after the last impact), ``max_tip_deflection``,
+        ``time_of_max_tip``, ``max_root_moment``, ``time_of_max_root`` (from the window's
+        start), ``contact_duration`` (total), ``contacts``, ``strikes``,
+        ``recontact_truncated``, and with the tip peak ``linear_validity_exceeded``;
+        ``per_strike``: dict of ``beam_velocity``, ``impulse``, ``particle_velocity``,
+        ``contacts`` of every strike (shape (S,)); ``contact_times`` shape (R, C) [s].
+    """
+    impact = ImpactModel.of(impact)
+    follow = Recontact.of(recontact)
+    if follow is not None and impact.kind == "pulse":
+        raise ValueError("recontact must be off with impact = 'pulse': the soft body is "
+                         "consumed by its squash-up (use 'restitution' or 'contact')")
+    strikes, window, peak_rtol, linear_limit, spec = _validate(
+        solution, location, mass, restitution, particle_velocity, window, peak_rtol, peaks,
+        linear_limit, impact, damping)
+    starts = np.asarray(starts)
+    if starts.ndim != 1 or starts.size < 1 or not np.issubdtype(starts.dtype, np.integer) \
+            or starts[0] != 0 or np.any(np.diff(starts) < 0):
+        raise ValueError("starts must be a 1-d array of non-decreasing integers from 0")
+    total = int(starts[-1])
+    if strikes.shape[1] == 1 and total != 1:
+        strikes = np.ascontiguousarray(np.broadcast_to(strikes, (4, total)))
+    if strikes.shape[1] != total:
+        raise ValueError(f"starts ends at {total} but {strikes.shape[1]} strikes are given")
+    arrival = _column("arrival", arrival, total,
+                      lambda nm, v: validation.in_range(nm, v, 0.0, window, "s"))
+    if total and (arrival.max() >= window):
+        raise ValueError(f"arrival must be in [0, {window:g}) [s] (inside the window), got "
+                         f"{arrival.max()!r}")
+    order_ok = np.ones(total, dtype=bool)
+    order_ok[1:] = np.diff(arrival) >= 0
+    order_ok[starts[:-1][starts[:-1] < total]] = True
+    if not order_ok.all():
+        raise ValueError("arrival must be non-decreasing within each realization")
+    if isinstance(contact_times, bool) or not isinstance(contact_times, (int, np.integer)) \
+            or contact_times < 0:
+        raise ValueError(f"contact_times must be an integer >= 0, got {contact_times!r}")
+    table = np.empty((5, total))
+    table[0] = arrival
+    table[1:] = strikes
+    count = starts.size - 1
+    out = np.empty((sequence.N_SEQUENCE_COLUMNS, count))
+    per = np.empty((sequence.N_STRIKE_COLUMNS, total))
+    times = np.empty((count, int(contact_times)))
+    final = np.empty((count if final_state else 0, 2, solution.n))
+    sequence.sequence_batch(_model(solution), impact.array(), Recontact.array(follow),
+                            np.ascontiguousarray(solution.vectors), mode_table(solution.n),
+                            spec, output_coefficients(solution), table,
+                            np.ascontiguousarray(starts, dtype=np.int64), peak_rtol, window,
+                            np.array([p in peaks for p in PEAKS]), out, per, times, final)
+    result = {
+        "beam_velocity": out[kernel.COL_BEAM_VELOCITY],
+        "particle_velocity": out[kernel.COL_PARTICLE_VELOCITY],
+        "impulse": out[kernel.COL_IMPULSE],
+        "energy": out[kernel.COL_ENERGY],
+        "max_tip_deflection": out[kernel.COL_MAX_TIP],
+        "time_of_max_tip": out[kernel.COL_TIME_TIP],
+        "max_root_moment": out[kernel.COL_MAX_ROOT],
+        "time_of_max_root": out[kernel.COL_TIME_ROOT],
+        "contact_duration": out[kernel.COL_CONTACT_DURATION],
+        "contacts": out[sequence.COL_CONTACTS].astype(np.int64),
+        "strikes": out[sequence.COL_STRIKES].astype(np.int64),
+        "recontact_truncated": out[sequence.COL_TRUNCATED] > 0.0,
+        "per_strike": {
+            "beam_velocity": per[sequence.STRIKE_BEAM_VELOCITY],
+            "impulse": per[sequence.STRIKE_IMPULSE],
+            "particle_velocity": per[sequence.STRIKE_PARTICLE_VELOCITY],
+            "contacts": per[sequence.STRIKE_CONTACTS].astype(np.int64),
+        },
+        "contact_times": times,
+    }
+    if final_state:
+        result["final_state"] = final
+    if "tip" in peaks:
+        result["linear_validity_exceeded"] = \
+            result["max_tip_deflection"] > linear_limit * solution.beam.length
     return result
 
 
@@ -250,6 +382,15 @@ class StrikeResult:
         (kernel, arguments) evaluating the outputs during the contact phase or pulse.
     damping : ndarray, shape (n,)
         Modal damping ratios.
+    contacts : int
+        Number of contacts (1 unless re-contacts were followed).
+    contact_times : tuple of float
+        Absolute times of the contacts [s].
+    recontact_truncated : bool
+        The particle was dropped (angle or contact cap) while it could still meet the beam.
+    sequence : dict or None
+        For a re-contact sequence: the arguments that re-run it (then eta0 and etadot0
+        are NaN: the response is not one free response; the histories are exact).
     """
 
     solution: RotatingSolution
@@ -274,6 +415,10 @@ class StrikeResult:
     contact_duration: float = 0.0
     phase: tuple = None
     damping: np.ndarray = 0.0
+    contacts: int = 1
+    contact_times: tuple = ()
+    recontact_truncated: bool = False
+    sequence: dict = None
 
     def _series(self, coef, t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -281,6 +426,15 @@ class StrikeResult:
             raise ValueError("t must be a finite scalar or 1-d array of times [s]")
         tau = t - self.time
         out = np.zeros((coef.shape[0], t.size))
+        if self.sequence is not None:
+            # A sequence's state at tau is the end state of the same sequence over the
+            # window [0, tau] (its events before tau do not depend on the window).
+            for j in np.flatnonzero(tau > 0.0):
+                end = sequence_many(self.solution, [0, 1], 0.0, self.location, self.mass,
+                                    self.restitution, window=float(tau[j]), peaks=(),
+                                    final_state=True, **self.sequence)["final_state"][0, 0]
+                out[:, j] = coef @ end
+            return out
         free = tau >= self.contact_duration
         modal = np.stack([self.eta0, self.etadot0])[None]
         out[:, free] = response_series(self.solution, modal, coef, tau[free], self.damping)[0]
@@ -318,11 +472,15 @@ class StrikeResult:
 
 def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=DEFAULT_WINDOW,
            particle_velocity=0.0, state=None, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-           linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution", damping=0.0):
+           linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution", damping=0.0,
+           recontact=False):
     """One strike on a rotating beam: impulse, energy, maxima and the free response.
 
     Parameters are those of :func:`strike_many` for a single strike, plus ``time``,
-    the strike time t_I [s] (>= 0), which shifts the times of the maxima to absolute time.
+    the strike time t_I [s] (>= 0), which shifts the times of the maxima to absolute time,
+    and ``recontact`` (False, True or a :class:`~bladestrike.impact_model.Recontact`):
+    follow the particle after the impact, through its re-contacts (:mod:`.sequence`; the
+    beam must then be at rest before the strike: ``state`` None).
 
     Returns
     -------
@@ -334,6 +492,14 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         When the maximum tip deflection exceeds ``linear_limit * L``.
     """
     time = validation.non_negative("time", time, "s")
+    follow = Recontact.of(recontact)
+    if follow is not None:
+        if state is not None:
+            raise ValueError("state must be None with recontact (the sequence starts from "
+                             "the beam at rest)")
+        return _strike_sequence(solution, location, mass, restitution, time, window,
+                                particle_velocity, peak_rtol, peaks, linear_limit, impact,
+                                damping, follow)
     if state is not None:
         state = np.asarray(state, dtype=float)[None]
     r = strike_many(solution, location, mass, restitution, particle_velocity, window=window,
@@ -341,14 +507,7 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
                     linear_limit=linear_limit, impact=impact, damping=damping)
     impact = ImpactModel.of(impact)
     zeta = validation.damping(damping, solution.n)
-    exceeded = bool(r.get("linear_validity_exceeded", [False])[0])
-    L = solution.beam.length
-    if exceeded:
-        warnings.warn(f"max tip deflection {r['max_tip_deflection'][0]:.4g} m is "
-                      f"{100 * r['max_tip_deflection'][0] / L:.3g} % of L = {L:g} m, above the "
-                      f"linear-validity limit of {100 * linear_limit:g} % of L: the "
-                      f"small-deflection model is not valid for this strike",
-                      LinearValidityWarning, stacklevel=2)
+    exceeded = _warn_validity(r, solution, linear_limit)
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
         mass=float(mass), restitution=float(restitution),
@@ -364,6 +523,48 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         contact_duration=float(r["contact_duration"][0]),
         phase=_phase(solution, impact, location, mass, restitution, particle_velocity, state,
                      r["impulse"][0], r["beam_velocity"][0], zeta), damping=zeta)
+
+
+def _warn_validity(r, solution, linear_limit):
+    # LinearValidityWarning for a one-strike result r; returns whether it was exceeded.
+    exceeded = bool(r.get("linear_validity_exceeded", [False])[0])
+    L = solution.beam.length
+    if exceeded:
+        warnings.warn(f"max tip deflection {r['max_tip_deflection'][0]:.4g} m is "
+                      f"{100 * r['max_tip_deflection'][0] / L:.3g} % of L = {L:g} m, above the "
+                      f"linear-validity limit of {100 * linear_limit:g} % of L: the "
+                      f"small-deflection model is not valid for this strike",
+                      LinearValidityWarning, stacklevel=3)
+    return exceeded
+
+
+def _strike_sequence(solution, location, mass, restitution, time, window, particle_velocity,
+                     peak_rtol, peaks, linear_limit, impact, damping, follow):
+    # strike() with re-contacts: one realization of the sequence kernel.
+    rerun = {"particle_velocity": particle_velocity, "recontact": follow, "impact": impact,
+             "damping": damping}
+    r = sequence_many(solution, [0, 1], 0.0, location, mass, restitution, window=window,
+                      peak_rtol=peak_rtol, peaks=peaks, contact_times=follow.max_contacts,
+                      linear_limit=linear_limit, **rerun)
+    exceeded = _warn_validity(r, solution, linear_limit)
+    times = r["contact_times"][0]
+    nan = np.full(solution.n, np.nan)
+    return StrikeResult(
+        solution=solution, time=time, window=float(window), location=float(location),
+        mass=float(mass), restitution=float(restitution),
+        beam_velocity=float(r["beam_velocity"][0]),
+        particle_velocity=float(r["particle_velocity"][0]),
+        impulse=float(r["impulse"][0]), energy=float(r["energy"][0]),
+        max_tip_deflection=float(r["max_tip_deflection"][0]),
+        time_of_max=time + float(r["time_of_max_tip"][0]),
+        max_root_moment=float(r["max_root_moment"][0]),
+        time_of_max_root_moment=time + float(r["time_of_max_root"][0]),
+        eta0=nan, etadot0=nan.copy(), linear_limit=float(linear_limit),
+        linear_validity_exceeded=exceeded, impact=ImpactModel.of(impact),
+        contact_duration=float(r["contact_duration"][0]),
+        damping=validation.damping(damping, solution.n), contacts=int(r["contacts"][0]),
+        contact_times=tuple(time + times[np.isfinite(times)]),
+        recontact_truncated=bool(r["recontact_truncated"][0]), sequence=rerun)
 
 
 def _phase(solution, impact, location, mass, restitution, particle_velocity, state, impulse,

@@ -171,5 +171,5 @@ def damping(value, n):
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         raise ValueError(f"damping of mode {k + 1} must be in [0, {MAX_DAMPING:g}] (a modal "
-                         f"damping ratio), got {arr[k]!r}")
+                         f"damping ratio), got {float(arr[k])!r}")
     return arr

@@ -1,0 +1,502 @@
+"""Numba kernels of impact sequences: re-contacts, sticking, and several strikes per realization.
+
+A realization starts with the beam at rest at time 0 and lasts the window [0, T]. Strikes
+arrive at given times (one for a single strike, several for a flock); each strike's
+particle meets the beam in its state at that moment (the pre-impact velocity term
+phi(a) . qdot of the restitution impact, or the contact and pulse models' pre-impact
+state), and the response is the superposition that the modal state carries from one
+event to the next. Between events every mode responds freely in closed form.
+
+Re-contact. After an impact the particle flies straight at its new velocity. With y the
+particle's displacement along the bending direction relative to the rigid motion of its
+impact point and u(a, t) = p . eta(t) the point's elastic deflection, the gap is
+
+    g(t) = y(t) - u(a, t),    y(t) = y(t0) + ydot (t - t0),
+
+and the particle meets the beam again at the first t where g returns to 0. Assumption: the
+particle stays at the radius r + a of its impact point and its straight flight is measured
+along the bending direction, which holds while the blade turns through a small angle; the
+particle is followed for a rotation angle ``angle`` after its first impact (a time
+angle / omega), and flagged (``truncated``) when it is dropped there, or at the cap of
+``max_contacts`` contacts, without being proven to have separated for good.
+
+The first root of g is certified: on each interval [s0, s0 + d] Taylor's theorem gives
+g(s0 + x) >= g0 + g1 x + g2 x^2 / 2 + g3 x^3 / 6 - U4 x^4 / 24 (U4 = sum_k R_k Omega_k^4
+bounds the fourth derivative of u, R_k its modal amplitudes); intervals where that bound
+stays positive hold no contact, the others are halved, left first, until the first sign
+change is found to round-off. Fourth order is needed: when sticking ends the force, hence
+g'', vanishes, and the gap opens like x^3 (g = g' = g'' = 0 there: the start test).
+A particle with ydot >= 0 and y - sum_k R_k exp(-sigma_k t) > 0 has separated for good
+(|u| cannot reach it any more).
+
+Chatter and sticking. A small e makes the particle bounce ever closer (e = 0 is the limit:
+it is carried). With the restitution model, an impact whose approach speed is below
+CHATTER times the particle's first approach speed, or with e = 0, is plastic and is
+followed by the sticking phase of :mod:`bladestrike.contact` (the beam carrying the
+particle as a point mass) until the force on the particle turns tensile.
+
+Simplifications: an event that falls inside another particle's contact phase or pulse
+is applied at its end; the sticking phase and the contact phase carry one particle.
+"""
+
+import math
+
+import numpy as np
+from numba import prange
+
+from ._jit import kernel, parallel_kernel
+from .contact import sticking_phase
+from .impact import restitution_impulse
+from .kernel import (COL_BEAM_VELOCITY, COL_CONTACT_DURATION, COL_ENERGY, COL_IMPULSE,
+                     COL_MAX_TIP, COL_PARTICLE_VELOCITY, IMPACT_RESTITUTION, N_COLUMNS,
+                     _phasor, _transpose_times, _workspace, advance,
+                     amplitudes, impact_phase, peak_abs, peak_tables, window_peak)
+from .modes import eval_phi_at
+
+#: Approach speed, relative to the particle's first, below which a restitution impact is
+#: taken as plastic and followed by sticking.
+CHATTER = 1e-6
+#: Contact-search grid intervals per period of the fastest mode.
+GAP_PER_PERIOD = 8
+#: Deepest halving of a contact-search interval (d / 2^60 is below round-off).
+GAP_LEVELS = 60
+#: Round-off allowance of gap values and slopes, in units of n eps times their scale.
+GAP_ROUNDOFF = 64.0
+#: Most intervals one contact search examines before it gives up.
+GAP_BUDGET = 100000
+_EPS = np.finfo(np.float64).eps
+
+# Columns of a realization beyond strike_batch's (rows of ``out``).
+COL_CONTACTS = N_COLUMNS
+COL_STRIKES = N_COLUMNS + 1
+COL_TRUNCATED = N_COLUMNS + 2
+N_SEQUENCE_COLUMNS = N_COLUMNS + 3
+
+# Columns of the per-strike table (rows of ``per_strike``).
+STRIKE_BEAM_VELOCITY = 0
+STRIKE_IMPULSE = 1
+STRIKE_PARTICLE_VELOCITY = 2
+STRIKE_CONTACTS = 3
+N_STRIKE_COLUMNS = 4
+
+
+@kernel
+def _gap(spec, a, b, y0, v, s):
+    # g and its first three derivatives at s, g(s) = y0 + v s - u(s), u = sum_k
+    # Re(C_k exp(s_k s)) with C_k = a_k - i b_k and s_k = -sigma_k + i omega_k.
+    u0 = 0.0
+    u1 = 0.0
+    u2 = 0.0
+    u3 = 0.0
+    for k in range(a.shape[0]):
+        zr, zi = _phasor(spec, k, s)
+        term = complex(a[k], -b[k]) * complex(zr, zi)
+        rate = complex(-spec[1, k], spec[2, k])
+        u0 += term.real
+        term *= rate
+        u1 += term.real
+        term *= rate
+        u2 += term.real
+        term *= rate
+        u3 += term.real
+    return y0 + v * s - u0, v - u1, -u2, -u3
+
+
+@kernel
+def _lower(g0, g1, g2, g3, u4, d):
+    # A lower bound of g over [s0, s0 + d] from Taylor's theorem at s0:
+    # g(s0 + x) >= g0 + g1 x + g2 x^2 / 2 + g3 x^3 / 6 - U4 x^4 / 24, each term bounded
+    # below on [0, d] on its own.
+    return (g0 + min(0.0, g1 * d) + min(0.0, 0.5 * g2 * d * d) + min(0.0, g3 * d ** 3 / 6.0)
+            - u4 * d ** 4 / 24.0)
+
+
+@kernel
+def _opening(g1, g2, g3, u4, d):
+    # Whether g > 0 on (0, d] when g(0) = 0: g(x) >= x P(x) with P(x) = g1 + g2 x / 2 +
+    # g3 x^2 / 6 - U4 x^3 / 24; the leading non-zero coefficient decides near 0.
+    if g1 > 0.0:
+        return g1 + min(0.0, 0.5 * g2 * d) + min(0.0, g3 * d * d / 6.0) - u4 * d ** 3 / 24.0 > 0.0
+    if g1 < 0.0:
+        return False
+    if g2 > 0.0:
+        return 0.5 * g2 + min(0.0, g3 * d / 6.0) - u4 * d * d / 24.0 > 0.0
+    if g2 < 0.0:
+        return False
+    return g3 / 6.0 - u4 * d / 24.0 > 0.0
+
+
+@kernel
+def envelope(spec, a, b, s):
+    """sum_k |a_k - i b_k| exp(-sigma_k s): a bound of |u| at and after s."""
+    total = 0.0
+    for k in range(a.shape[0]):
+        total += math.hypot(a[k], b[k]) * math.exp(-spec[1, k] * s)
+    return total
+
+
+@kernel
+def first_contact(spec, a, b, y0, v, horizon):
+    """First time the gap g(s) = y0 + v s - u(s) closes, s in [0, horizon].
+
+    Parameters
+    ----------
+    spec : ndarray, shape (3, n)
+        Modal spectrum.
+    a, b : ndarray, shape (n,)
+        Amplitudes of the point's deflection u(s) = p . eta(s) over the free segment.
+    y0, v : float
+        Particle displacement [m] and velocity [m/s] relative to the rigid motion of the
+        point at s = 0.
+    horizon : float
+        End of the search [s].
+
+    Returns
+    -------
+    s : float
+        The first s where g reaches 0 from above (to round-off); 0 when the gap is closed
+        and closing at the start; -1 when it stays open up to ``horizon``; -2 when the
+        search gave up (more than GAP_BUDGET intervals: a gap that stays within
+        round-off of 0). A gap that starts negative (an overlap left by the contact
+        dashpot) has to open first.
+    """
+    n = a.shape[0]
+    fastest = 0.0
+    u4 = 0.0
+    scale = np.zeros(3)
+    for k in range(n):
+        r = math.hypot(a[k], b[k])
+        w = spec[0, k]
+        fastest = max(fastest, w)
+        u4 += r * w ** 4
+        scale[0] += r
+        scale[1] += r * w
+        scale[2] += r * w * w
+    tol0 = GAP_ROUNDOFF * n * _EPS * (abs(y0) + scale[0])
+    tol1 = GAP_ROUNDOFF * n * _EPS * (abs(v) + scale[1])
+    tol2 = GAP_ROUNDOFF * n * _EPS * scale[2]
+    g0, g1, g2, g3 = _gap(spec, a, b, y0, v, 0.0)
+    # At a separation the gap and (after sticking) its slope and curvature start at 0.
+    if abs(g0) <= tol0:
+        g0 = 0.0
+        if abs(g1) <= tol1:
+            g1 = 0.0
+            if abs(g2) <= tol2:
+                g2 = 0.0
+    if g0 == 0.0 and not _opening(g1, g2, g3, u4, 0.0):
+        return 0.0
+    armed = g0 >= 0.0
+    h = horizon
+    if fastest > 0.0:
+        h = min(horizon, 2.0 * math.pi / (GAP_PER_PERIOD * fastest))
+    stack = np.empty((2 * GAP_LEVELS + 2, 3))
+    budget = GAP_BUDGET
+    s0 = 0.0
+    while s0 < horizon:
+        if v >= 0.0 and y0 + v * s0 - envelope(spec, a, b, s0) > tol0:
+            return -1.0                     # separated for good
+        s1 = min(horizon, s0 + h)
+        if not armed:
+            # An overlap left at the start: wait for the gap to open.
+            armed = _gap(spec, a, b, y0, v, s1)[0] > tol0
+            s0 = s1
+            continue
+        # Depth-first halving of [s0, s1], left half first.
+        stack[0, 0] = s0
+        stack[0, 1] = s1
+        stack[0, 2] = 0.0
+        top = 1
+        while top > 0:
+            top -= 1
+            lo = stack[top, 0]
+            hi = stack[top, 1]
+            level = stack[top, 2]
+            budget -= 1
+            if budget < 0:
+                return -2.0
+            if lo == 0.0:
+                l0, l1, l2, l3 = g0, g1, g2, g3
+            else:
+                l0, l1, l2, l3 = _gap(spec, a, b, y0, v, lo)
+            d = hi - lo
+            if lo == 0.0 and l0 == 0.0:
+                certified = _opening(l1, l2, l3, u4, d)
+            else:
+                certified = _lower(l0, l1, l2, l3, u4, d) > 0.0
+            if certified:
+                continue
+            r0 = _gap(spec, a, b, y0, v, hi)[0]
+            if level >= GAP_LEVELS or d <= 4.0 * _EPS * max(hi, h):
+                if r0 < -tol0:
+                    return hi
+                continue                    # a graze within round-off
+            mid = 0.5 * (lo + hi)
+            stack[top, 0] = mid
+            stack[top, 1] = hi
+            stack[top, 2] = level + 1
+            stack[top + 1, 0] = lo
+            stack[top + 1, 1] = mid
+            stack[top + 1, 2] = level + 1
+            top += 2
+        s0 = s1
+    return -1.0
+
+
+@kernel
+def _separated(spec, a, b, y, v):
+    # Proven never to meet the beam again (in free response): moving away and beyond |u|.
+    return v >= 0.0 and y > envelope(spec, a, b, 0.0)
+
+
+@kernel
+def _point(p, eta):
+    u = 0.0
+    for k in range(p.shape[0]):
+        u += p[k] * eta[k]
+    return u
+
+
+@parallel_kernel
+def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, starts, rtol,
+                   duration, want, out, per_strike, times, final):
+    """Impact sequences of many realizations at one speed.
+
+    Parameters
+    ----------
+    model : ndarray, shape (4,)
+        (omega [rad/s], hub radius [m], length [m], rigid factor), as in
+        :func:`bladestrike.kernel.strike_batch`.
+    impact : ndarray, shape (6,)
+        Impact model, as in :func:`bladestrike.kernel.strike_batch`.
+    follow : ndarray, shape (3,)
+        (re-contact on (1) or off (0), rotation angle [rad] for which a particle is
+        followed after its first impact, largest number of contacts per particle).
+    vectors : ndarray, shape (n, n)
+        M-orthonormal rotating modes V.
+    table : ndarray, shape (4, n)
+        Eigenfunction table.
+    spec : ndarray, shape (3, n)
+        Modal spectrum.
+    coef : ndarray, shape (2, n)
+        Output coefficients: tip deflection, root moment.
+    strikes : ndarray, shape (5, S)
+        Rows: arrival time in the window [s], location [m], mass [kg], restitution,
+        particle velocity [m/s]; the strikes of realization r are the columns
+        starts[r] .. starts[r + 1] - 1, in arrival order.
+    starts : ndarray of int, shape (R + 1,)
+    rtol : float
+        Peak-search relative tolerance.
+    duration : float
+        Window [s].
+    want : ndarray of bool, shape (2,)
+        Peak searches to run (tip deflection, root moment).
+    out : ndarray, shape (N_SEQUENCE_COLUMNS, R)
+        Written per realization: the first strike's beam velocity and final particle
+        velocity, the total impulse, the vibration energy after the last impact, the
+        maxima over the window and their times (from 0), the total contact time, the
+        number of contacts and of strikes, and 1 when a particle was dropped (angle or
+        contact cap) without having separated for good.
+    per_strike : ndarray, shape (N_STRIKE_COLUMNS, S)
+        Written per strike: beam velocity at arrival, total impulse, final particle
+        velocity, contacts.
+    times : ndarray, shape (R, C)
+        Written when C > 0: the first C contact times of each realization [s] (NaN after
+        the last).
+    final : ndarray, shape (K, 2, n)
+        Written when K = R: the modal state (eta, eta') at the end of the window (a phase
+        still on there is cut at the window's end).
+    """
+    n = vectors.shape[0]
+    count = starts.shape[0] - 1
+    omega = model[0]
+    hub = model[1]
+    length = model[2]
+    rigid = model[3]
+    recontact = follow[0] > 0.0
+    angle = follow[1]
+    cap = int(follow[2])
+    stick_ok = recontact and int(impact[0]) == IMPACT_RESTITUTION
+    most = 0
+    for r in range(count):
+        most = max(most, starts[r + 1] - starts[r])
+    tables, grid, rot, half, split = peak_tables(spec, duration)
+    for r in prange(count):
+        work = _workspace(n, tables)
+        buf = np.empty((5, n))
+        phi, eta, etadot, a, b = buf[0], buf[1], buf[2], buf[3], buf[4]
+        after = np.empty((2, n))
+        back = np.empty((2, n))
+        phase_max = np.zeros((2, 2))
+        pvec = np.empty((max(most, 1), n))
+        inv_mass = np.zeros(max(most, 1))
+        y = np.zeros(max(most, 1))
+        v = np.zeros(max(most, 1))
+        limit = np.zeros(max(most, 1))
+        first = np.zeros(max(most, 1))
+        active = np.zeros(max(most, 1), dtype=np.bool_)
+        best = np.zeros((2, 2))
+        j0 = starts[r]
+        j1 = starts[r + 1]
+        eta[:] = 0.0
+        etadot[:] = 0.0
+        t = 0.0
+        nxt = j0
+        contacts = 0
+        contact_time = 0.0
+        impulse_total = 0.0
+        energy = 0.0
+        truncated = False
+        recorded = 0
+        for c in range(times.shape[1]):
+            times[r, c] = np.nan
+        while True:
+            horizon = duration
+            if nxt < j1:
+                horizon = min(duration, max(t, strikes[0, nxt]))
+            # The earliest re-contact before the next arrival.
+            t_event = horizon
+            who = -1
+            for q in range(j1 - j0):
+                if not active[q]:
+                    continue
+                end = min(horizon, limit[q])
+                if end <= t:
+                    continue
+                amplitudes(spec, pvec[q], eta, etadot, a, b)
+                s = first_contact(spec, a, b, y[q], v[q], end - t)
+                if s == -2.0:
+                    active[q] = False       # unresolved: dropped, and said so
+                    truncated = True
+                elif s >= 0.0 and t + s < t_event:
+                    t_event = t + s
+                    who = q
+            # The free segment [t, t_event]: its maxima, then the state at its end.
+            if t_event > t:
+                for w in range(2):
+                    if not want[w]:
+                        continue
+                    if t_event >= duration:
+                        peak, tau = window_peak(spec, coef[w], eta, etadot, t, duration, rtol,
+                                                tables, grid, rot, half, split, work, a, b,
+                                                back)
+                    else:
+                        amplitudes(spec, coef[w], eta, etadot, a, b)
+                        peak, tau, _ = peak_abs(a, b, spec, t_event - t, rtol)
+                        tau += t
+                    if peak > best[w, 0]:
+                        best[w, 0] = peak
+                        best[w, 1] = tau
+            advance(spec, eta, etadot, t_event - t, after[0], after[1])
+            for q in range(j1 - j0):
+                y[q] += v[q] * (t_event - t)
+            eta[:] = after[0]
+            etadot[:] = after[1]
+            t = t_event
+            for q in range(j1 - j0):
+                if active[q] and limit[q] <= t and q != who:
+                    active[q] = False
+                    amplitudes(spec, pvec[q], eta, etadot, a, b)
+                    if not _separated(spec, a, b, y[q], v[q]):
+                        truncated = True
+            if t >= duration:
+                break
+            if who >= 0:
+                q = who
+            else:
+                # The next strike arrives.
+                q = nxt - j0
+                location = strikes[1, nxt]
+                eval_phi_at(table, location / length, phi)
+                _transpose_times(vectors, phi, pvec[q])
+                inv_mass[q] = 0.0
+                for k in range(n):
+                    inv_mass[q] += pvec[q, k] * pvec[q, k]
+                y[q] = _point(pvec[q], eta)
+                v[q] = strikes[4, nxt] - rigid * omega * (hub + location)
+                first[q] = -1.0
+                limit[q] = math.inf if omega == 0.0 else t + angle / omega
+                per_strike[STRIKE_BEAM_VELOCITY, nxt] = _point(pvec[q], etadot) - v[q] \
+                    + strikes[4, nxt]
+                per_strike[STRIKE_IMPULSE, nxt] = 0.0
+                per_strike[STRIKE_CONTACTS, nxt] = 0.0
+                per_strike[STRIKE_PARTICLE_VELOCITY, nxt] = strikes[4, nxt]
+                nxt += 1
+            i = j0 + q
+            p = pvec[q]
+            relative = _point(p, etadot) - v[q]
+            if not relative > 0.0:
+                # No approach: an arriving particle flies on (and may be caught later); a
+                # re-contact found at a touch without approach ends the particle's sequence
+                # (it cannot make progress).
+                active[q] = recontact and who < 0
+                continue
+            active[q] = recontact
+            if per_strike[STRIKE_CONTACTS, i] >= cap:
+                active[q] = False
+                truncated = True
+                continue
+            if first[q] < 0.0:
+                first[q] = relative
+            mass = strikes[2, i]
+            e = strikes[3, i]
+            if recontact:
+                end = min(duration, limit[q]) - t
+            else:
+                end = duration - t
+            if stick_ok and (e == 0.0 or relative <= CHATTER * first[q]):
+                # Plastic impact, then the beam carries the particle.
+                impulse, dv = restitution_impulse(relative, 0.0, mass, 0.0, inv_mass[q])
+                for k in range(n):
+                    etadot[k] -= impulse * p[k]
+                phase, ydot_end, _ = sticking_phase(spec, p, mass, eta, etadot, coef, end,
+                                                    after, phase_max)
+                impulse += mass * (ydot_end - v[q] - dv)
+                v[q] = ydot_end
+                gap = 0.0
+                if phase >= end and t + phase >= limit[q]:
+                    truncated = True        # still carried when the particle is dropped
+            else:
+                phase, dv, impulse, gap = impact_phase(impact, spec, p, inv_mass[q], mass, e,
+                                                       v[q], eta, etadot, coef, end, after,
+                                                       phase_max)
+                v[q] += dv
+            if recorded < times.shape[1]:
+                times[r, recorded] = t
+                recorded += 1
+            contacts += 1
+            per_strike[STRIKE_CONTACTS, i] += 1.0
+            per_strike[STRIKE_IMPULSE, i] += impulse
+            impulse_total += impulse
+            for w in range(2):
+                if want[w] and phase_max[w, 0] > best[w, 0]:
+                    best[w, 0] = phase_max[w, 0]
+                    best[w, 1] = t + phase_max[w, 1]
+            for qq in range(j1 - j0):
+                y[qq] += v[qq] * phase
+            eta[:] = after[0]
+            etadot[:] = after[1]
+            y[q] = _point(p, eta) + gap
+            t += phase
+            contact_time += phase
+            energy = 0.0
+            for k in range(n):
+                energy += 0.5 * (etadot[k] ** 2 + (spec[0, k] * eta[k]) ** 2)
+            per_strike[STRIKE_PARTICLE_VELOCITY, i] = v[q] + rigid * omega * (hub + strikes[1, i])
+        first_strike = j0 if j1 > j0 else -1
+        out[COL_BEAM_VELOCITY, r] = np.nan
+        out[COL_PARTICLE_VELOCITY, r] = np.nan
+        if first_strike >= 0:
+            out[COL_BEAM_VELOCITY, r] = per_strike[STRIKE_BEAM_VELOCITY, j0]
+            out[COL_PARTICLE_VELOCITY, r] = per_strike[STRIKE_PARTICLE_VELOCITY, j0]
+        out[COL_IMPULSE, r] = impulse_total
+        out[COL_ENERGY, r] = energy
+        for w in range(2):
+            out[COL_MAX_TIP + 2 * w, r] = best[w, 0] if want[w] else np.nan
+            out[COL_MAX_TIP + 2 * w + 1, r] = best[w, 1] if want[w] else np.nan
+        out[COL_CONTACT_DURATION, r] = contact_time
+        out[COL_CONTACTS, r] = contacts
+        out[COL_STRIKES, r] = j1 - j0
+        out[COL_TRUNCATED, r] = 1.0 if truncated else 0.0
+        if final.shape[0] > 0:
+            final[r, 0] = eta
+            final[r, 1] = etadot
