@@ -32,11 +32,11 @@ N = n + 1) in contact and z = (eta, eta') (N = n) when sticking; A = W diag(s) W
 beta = W^-1 z(0), and every linear quantity (the force, the
 tip deflection, the root moment) is Re sum_j g_j exp(s_j t).
 
-End of a phase: the first t > 0 where F = 0, found on a grid of SAMPLES_PER_PERIOD steps
-per period of the fastest contact-phase mode (max |s_j|) and refined by bisection to
-round-off; a dip of F below zero narrower than that grid step would be missed. The state
-there gives the beam's free response afterwards; the impulse is J = m (y'(t_e) - y'(0)).
-The maxima of the outputs during the contact phase are taken on the same grid and refined
+End of a phase: the first t > 0 where F = 0, certified by :func:`bladestrike.roots.first_root`
+(a narrow dip of F below zero is found too: a stiff, heavily damped contact has them). The
+state there gives the beam's free response afterwards; the impulse is J = m (y'(t_e) -
+y'(0)). The maxima of the outputs during the phase are taken on a grid of
+SAMPLES_PER_PERIOD steps per period of the fastest phase mode (max |s_j|) and refined
 by Newton on y' = 0 from the best sample (the free phase after it has the certified search
 of :mod:`bladestrike.kernel`).
 """
@@ -46,11 +46,10 @@ import math
 import numpy as np
 
 from ._jit import kernel
+from .roots import first_root
 
 #: Grid steps per period of the fastest contact-phase mode.
 SAMPLES_PER_PERIOD = 16
-#: Bisection steps refining the end of contact (the bracket shrinks to round-off).
-BISECTION_STEPS = 80
 #: Steps of the phasor recurrence between exact re-anchoring.
 REANCHOR = 256
 #: Newton iterations polishing a contact-phase maximum.
@@ -236,8 +235,10 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, co
             for k in range(m):
                 acc += rows[r, k] * w[k, j]
             coefs[r, j] = acc * beta[j]
-    force = coefs[0]
     outs = coefs[1:]
+    # The end: the first zero of the force (certified, :mod:`bladestrike.roots`), or the
+    # horizon; F = -Re sum (-g_j) exp(s_j t).
+    _, end = first_root(-coefs[0], s, 0.0, 0.0, horizon)
     h = 2.0 * math.pi / (SAMPLES_PER_PERIOD * fastest)
     step = np.empty(m, dtype=np.complex128)
     ph = np.ones(m, dtype=np.complex128)            # exp(s_j t) at the current sample
@@ -246,37 +247,19 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, co
     best = np.zeros(2)
     tbest = np.zeros(2)
     t = 0.0
-    end = horizon
     i = 0
-    while t < horizon:
+    while t < end:
         # The phasors are advanced by one multiplication per step and re-anchored with the
         # exact exponential every REANCHOR steps (an exp per term per sample would cost
         # more than the rest of the step).
         i += 1
-        t_next = i * h
-        if i % REANCHOR == 0:
+        t_next = min(i * h, end)
+        if i % REANCHOR == 0 or t_next == end:
             for j in range(m):
                 ph[j] = np.exp(s[j] * t_next)
         else:
             for j in range(m):
                 ph[j] *= step[j]
-        f = 0.0
-        for j in range(m):
-            f += (force[j] * ph[j]).real
-        if f <= 0.0 or t_next >= horizon:
-            lo = t
-            hi = min(t_next, horizon)
-            if f <= 0.0:
-                for _ in range(BISECTION_STEPS):
-                    mid = 0.5 * (lo + hi)
-                    if mid <= lo or mid >= hi:
-                        break
-                    if _series(force, s, mid)[0] > 0.0:
-                        lo = mid
-                    else:
-                        hi = mid
-            end = hi
-            break
         for o in range(2):
             v = 0.0
             for j in range(m):

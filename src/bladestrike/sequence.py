@@ -49,22 +49,14 @@ from .contact import sticking_phase
 from .impact import restitution_impulse
 from .kernel import (COL_BEAM_VELOCITY, COL_CONTACT_DURATION, COL_ENERGY, COL_IMPULSE,
                      COL_MAX_TIP, COL_PARTICLE_VELOCITY, IMPACT_RESTITUTION, N_COLUMNS,
-                     _phasor, _transpose_times, _workspace, advance,
+                     _transpose_times, _workspace, advance,
                      amplitudes, impact_phase, peak_abs, peak_tables, window_peak)
 from .modes import eval_phi_at
+from .roots import FOUND, GAVE_UP, envelope, first_root
 
 #: Approach speed, relative to the particle's first, below which a restitution impact is
 #: taken as plastic and followed by sticking.
 CHATTER = 1e-6
-#: Contact-search grid intervals per period of the fastest mode.
-GAP_PER_PERIOD = 8
-#: Deepest halving of a contact-search interval (d / 2^60 is below round-off).
-GAP_LEVELS = 60
-#: Round-off allowance of gap values and slopes, in units of n eps times their scale.
-GAP_ROUNDOFF = 64.0
-#: Most intervals one contact search examines before it gives up.
-GAP_BUDGET = 100000
-_EPS = np.finfo(np.float64).eps
 
 # Columns of a realization beyond strike_batch's (rows of ``out``).
 COL_CONTACTS = N_COLUMNS
@@ -81,171 +73,19 @@ N_STRIKE_COLUMNS = 4
 
 
 @kernel
-def _gap(spec, a, b, y0, v, s):
-    # g and its first three derivatives at s, g(s) = y0 + v s - u(s), u = sum_k
-    # Re(C_k exp(s_k s)) with C_k = a_k - i b_k and s_k = -sigma_k + i omega_k.
-    u0 = 0.0
-    u1 = 0.0
-    u2 = 0.0
-    u3 = 0.0
-    for k in range(a.shape[0]):
-        zr, zi = _phasor(spec, k, s)
-        term = complex(a[k], -b[k]) * complex(zr, zi)
-        rate = complex(-spec[1, k], spec[2, k])
-        u0 += term.real
-        term *= rate
-        u1 += term.real
-        term *= rate
-        u2 += term.real
-        term *= rate
-        u3 += term.real
-    return y0 + v * s - u0, v - u1, -u2, -u3
-
-
-@kernel
-def _lower(g0, g1, g2, g3, u4, d):
-    # A lower bound of g over [s0, s0 + d] from Taylor's theorem at s0:
-    # g(s0 + x) >= g0 + g1 x + g2 x^2 / 2 + g3 x^3 / 6 - U4 x^4 / 24, each term bounded
-    # below on [0, d] on its own.
-    return (g0 + min(0.0, g1 * d) + min(0.0, 0.5 * g2 * d * d) + min(0.0, g3 * d ** 3 / 6.0)
-            - u4 * d ** 4 / 24.0)
-
-
-@kernel
-def _opening(g1, g2, g3, u4, d):
-    # Whether g > 0 on (0, d] when g(0) = 0: g(x) >= x P(x) with P(x) = g1 + g2 x / 2 +
-    # g3 x^2 / 6 - U4 x^3 / 24; the leading non-zero coefficient decides near 0.
-    if g1 > 0.0:
-        return g1 + min(0.0, 0.5 * g2 * d) + min(0.0, g3 * d * d / 6.0) - u4 * d ** 3 / 24.0 > 0.0
-    if g1 < 0.0:
-        return False
-    if g2 > 0.0:
-        return 0.5 * g2 + min(0.0, g3 * d / 6.0) - u4 * d * d / 24.0 > 0.0
-    if g2 < 0.0:
-        return False
-    return g3 / 6.0 - u4 * d / 24.0 > 0.0
-
-
-@kernel
-def envelope(spec, a, b, s):
-    """sum_k |a_k - i b_k| exp(-sigma_k s): a bound of |u| at and after s."""
-    total = 0.0
-    for k in range(a.shape[0]):
-        total += math.hypot(a[k], b[k]) * math.exp(-spec[1, k] * s)
-    return total
-
-
-@kernel
-def first_contact(spec, a, b, y0, v, horizon):
-    """First time the gap g(s) = y0 + v s - u(s) closes, s in [0, horizon].
-
-    Parameters
-    ----------
-    spec : ndarray, shape (3, n)
-        Modal spectrum.
-    a, b : ndarray, shape (n,)
-        Amplitudes of the point's deflection u(s) = p . eta(s) over the free segment.
-    y0, v : float
-        Particle displacement [m] and velocity [m/s] relative to the rigid motion of the
-        point at s = 0.
-    horizon : float
-        End of the search [s].
-
-    Returns
-    -------
-    s : float
-        The first s where g reaches 0 from above (to round-off); 0 when the gap is closed
-        and closing at the start; -1 when it stays open up to ``horizon``; -2 when the
-        search gave up (more than GAP_BUDGET intervals: a gap that stays within
-        round-off of 0). A gap that starts negative (an overlap left by the contact
-        dashpot) has to open first.
-    """
-    n = a.shape[0]
-    fastest = 0.0
-    u4 = 0.0
-    scale = np.zeros(3)
-    for k in range(n):
-        r = math.hypot(a[k], b[k])
-        w = spec[0, k]
-        fastest = max(fastest, w)
-        u4 += r * w ** 4
-        scale[0] += r
-        scale[1] += r * w
-        scale[2] += r * w * w
-    tol0 = GAP_ROUNDOFF * n * _EPS * (abs(y0) + scale[0])
-    tol1 = GAP_ROUNDOFF * n * _EPS * (abs(v) + scale[1])
-    tol2 = GAP_ROUNDOFF * n * _EPS * scale[2]
-    g0, g1, g2, g3 = _gap(spec, a, b, y0, v, 0.0)
-    # At a separation the gap and (after sticking) its slope and curvature start at 0.
-    if abs(g0) <= tol0:
-        g0 = 0.0
-        if abs(g1) <= tol1:
-            g1 = 0.0
-            if abs(g2) <= tol2:
-                g2 = 0.0
-    if g0 == 0.0 and not _opening(g1, g2, g3, u4, 0.0):
-        return 0.0
-    armed = g0 >= 0.0
-    h = horizon
-    if fastest > 0.0:
-        h = min(horizon, 2.0 * math.pi / (GAP_PER_PERIOD * fastest))
-    stack = np.empty((2 * GAP_LEVELS + 2, 3))
-    budget = GAP_BUDGET
-    s0 = 0.0
-    while s0 < horizon:
-        if v >= 0.0 and y0 + v * s0 - envelope(spec, a, b, s0) > tol0:
-            return -1.0                     # separated for good
-        s1 = min(horizon, s0 + h)
-        if not armed:
-            # An overlap left at the start: wait for the gap to open.
-            armed = _gap(spec, a, b, y0, v, s1)[0] > tol0
-            s0 = s1
-            continue
-        # Depth-first halving of [s0, s1], left half first.
-        stack[0, 0] = s0
-        stack[0, 1] = s1
-        stack[0, 2] = 0.0
-        top = 1
-        while top > 0:
-            top -= 1
-            lo = stack[top, 0]
-            hi = stack[top, 1]
-            level = stack[top, 2]
-            budget -= 1
-            if budget < 0:
-                return -2.0
-            if lo == 0.0:
-                l0, l1, l2, l3 = g0, g1, g2, g3
-            else:
-                l0, l1, l2, l3 = _gap(spec, a, b, y0, v, lo)
-            d = hi - lo
-            if lo == 0.0 and l0 == 0.0:
-                certified = _opening(l1, l2, l3, u4, d)
-            else:
-                certified = _lower(l0, l1, l2, l3, u4, d) > 0.0
-            if certified:
-                continue
-            r0 = _gap(spec, a, b, y0, v, hi)[0]
-            if level >= GAP_LEVELS or d <= 4.0 * _EPS * max(hi, h):
-                if r0 < -tol0:
-                    return hi
-                continue                    # a graze within round-off
-            mid = 0.5 * (lo + hi)
-            stack[top, 0] = mid
-            stack[top, 1] = hi
-            stack[top, 2] = level + 1
-            stack[top + 1, 0] = lo
-            stack[top + 1, 1] = mid
-            stack[top + 1, 2] = level + 1
-            top += 2
-        s0 = s1
-    return -1.0
-
-
-@kernel
-def _separated(spec, a, b, y, v):
+def _separated(amps, rates, y, v):
     # Proven never to meet the beam again (in free response): moving away and beyond |u|.
-    return v >= 0.0 and y > envelope(spec, a, b, 0.0)
+    return v >= 0.0 and y > envelope(amps, rates, 0.0)
+
+
+@kernel
+def _deflection(spec, p, eta, etadot, amps, rates):
+    # The point's deflection u(s) = p . eta(s) of the free response from (eta, eta') as
+    # Re sum_k amps_k exp(rates_k s).
+    for k in range(spec.shape[1]):
+        b = p[k] * (etadot[k] + spec[1, k] * eta[k]) / spec[2, k]
+        amps[k] = complex(p[k] * eta[k], -b)
+        rates[k] = complex(-spec[1, k], spec[2, k])
 
 
 @kernel
@@ -324,6 +164,8 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         work = _workspace(n, tables)
         buf = np.empty((5, n))
         phi, eta, etadot, a, b = buf[0], buf[1], buf[2], buf[3], buf[4]
+        amps = np.empty(n, dtype=np.complex128)
+        rates = np.empty(n, dtype=np.complex128)
         after = np.empty((2, n))
         back = np.empty((2, n))
         phase_max = np.zeros((2, 2))
@@ -347,6 +189,8 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         energy = 0.0
         truncated = False
         recorded = 0
+        steps = 0
+        idle = 16 * (j1 - j0) + 16
         for c in range(times.shape[1]):
             times[r, c] = np.nan
         while True:
@@ -362,12 +206,12 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                 end = min(horizon, limit[q])
                 if end <= t:
                     continue
-                amplitudes(spec, pvec[q], eta, etadot, a, b)
-                s = first_contact(spec, a, b, y[q], v[q], end - t)
-                if s == -2.0:
+                _deflection(spec, pvec[q], eta, etadot, amps, rates)
+                status, s = first_root(amps, rates, y[q], v[q], end - t)
+                if status == GAVE_UP:
                     active[q] = False       # unresolved: dropped, and said so
                     truncated = True
-                elif s >= 0.0 and t + s < t_event:
+                elif status == FOUND and t + s < t_event:
                     t_event = t + s
                     who = q
             # The free segment [t, t_event]: its maxima, then the state at its end.
@@ -395,8 +239,8 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
             for q in range(j1 - j0):
                 if active[q] and limit[q] <= t and q != who:
                     active[q] = False
-                    amplitudes(spec, pvec[q], eta, etadot, a, b)
-                    if not _separated(spec, a, b, y[q], v[q]):
+                    _deflection(spec, pvec[q], eta, etadot, amps, rates)
+                    if not _separated(amps, rates, y[q], v[q]):
                         truncated = True
             if t >= duration:
                 break
@@ -425,10 +269,13 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
             p = pvec[q]
             relative = _point(p, etadot) - v[q]
             if not relative > 0.0:
-                # No approach: an arriving particle flies on (and may be caught later); a
-                # re-contact found at a touch without approach ends the particle's sequence
-                # (it cannot make progress).
-                active[q] = recontact and who < 0
+                # No approach (an arrival behind a receding point, or a graze): the
+                # particle flies on and may be caught later.
+                active[q] = recontact
+                steps += 1
+                if steps > idle:
+                    truncated = True        # no progress: give up on this realization
+                    break
                 continue
             active[q] = recontact
             if per_strike[STRIKE_CONTACTS, i] >= cap:
