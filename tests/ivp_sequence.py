@@ -49,6 +49,8 @@ from bladestrike.rotating import stiffness_matrix
 _TOUCH = 1e-300
 #: Absolute tolerance of the integration per unit of the state's scale.
 _ATOL = 1e-15
+#: Most events in a row at one instant before the sequence is declared stuck.
+_STALL = 100
 #: Largest integration step per period of the fastest rotating mode (keeps every sign
 #: change of an event function visible at the step ends).
 _STEPS_PER_PERIOD = 16
@@ -172,10 +174,13 @@ class _Sequence:
         if self.model == "contact":
             p.state = "spring"
             return
-        plastic = self.recontact and (p.restitution == 0.0 or rel <= self.chatter * p.first_rel)
+        # A gap that closes with no approach speed (rel <= 0, the beam overtaking a
+        # particle that left it at its own speed) is a plastic contact without impulse.
+        plastic = self.recontact and (p.restitution == 0.0
+                                      or rel <= self.chatter * max(p.first_rel, 0.0))
         w = np.linalg.solve(self._effective_mass(), p.phi)
         e = 0.0 if plastic else p.restitution
-        J = p.mass * (1.0 + e) * rel / (1.0 + p.mass * (p.phi @ w))
+        J = p.mass * (1.0 + e) * max(rel, 0.0) / (1.0 + p.mass * (p.phi @ w))
         self.qd = self.qd - J * w
         p.yd += J / p.mass
         p.impulse += J
@@ -204,14 +209,15 @@ class _Sequence:
         return [(p.mass * (p.phi @ qdd), p) for p in self._in("stuck")]
 
     def _release_slack(self):
-        # A carried particle whose contact force is not compressive leaves at once (after an
-        # impulse elsewhere, or a plastic impact into a decelerating beam).
+        # A carried particle whose contact force is tensile leaves at once (after an impulse
+        # elsewhere, or a plastic impact into a decelerating beam). A force that is zero
+        # (a plastic impact on the beam at rest) is left to the event, which sees its trend.
         while True:
             forces = self._stuck_forces()
             if not forces:
                 return
             force, p = min(forces, key=lambda fp: fp[0])
-            if force > 0.0:
+            if force >= 0.0:
                 return
             p.y, p.yd = p.phi @ self.q, p.phi @ self.qd
             self._end(p)
@@ -294,13 +300,7 @@ class _Sequence:
             return
         kind, p, _ = kinds[fired[0]]
         if kind == "gap":
-            p.y += p.yd * (self.t - p.t_ref)
-            p.t_ref = self.t
-            rel = p.phi @ self.qd - p.yd
-            if rel > 0.0:
-                self._contact(p, rel)
-            else:
-                p.fresh = self.t     # touched without closing: no contact
+            self._contact(p, p.phi @ self.qd - p.yd)
         elif kind == "spring":
             self._end(p)
         else:
@@ -309,7 +309,7 @@ class _Sequence:
 
     def run(self):
         arrivals = sorted((p for p in self.particles if p.time <= self.T), key=lambda p: p.time)
-        k = 0
+        k = stalled = 0
         while True:
             while k < len(arrivals) and arrivals[k].time <= self.t:
                 self._arrive(arrivals[k])
@@ -320,7 +320,11 @@ class _Sequence:
             stops = [self.T] + [p.forget for p in self._in("free") if p.forget > self.t]
             if k < len(arrivals):
                 stops.append(arrivals[k].time)
+            start = self.t
             self._piece(min(stops))
+            stalled = stalled + 1 if self.t == start else 0
+            if stalled > _STALL:
+                raise RuntimeError(f"no progress past t = {self.t!r} s: {stalled} events there")
         # Contacts still on at the end of the window are cut there.
         for p in self._in("spring", "stuck"):
             if p.state == "stuck":

@@ -82,7 +82,9 @@ def test_lognormal_mass_and_beta_restitution_accepted():
 BAD = [
     # unknown keys, in each section and at the top level
     ({"beam.colour": '"red"'}, "[beam].colour"),
-    ({"model.damping": "0.1"}, "[model].damping"),
+    ({"model.damping_matrix": "0.1"}, "[model].damping_matrix"),
+    ({"model.damping": "1.5"}, "[model].damping"),
+    ({"model.damping": "[0.1, 0.2]"}, "[model].damping"),
     ({"rotor.speed": "5"}, "[rotor].speed"),
     ({"window.start": "0"}, "[window].start"),
     ({"strikes.speed": "3"}, "[strikes].speed"),
