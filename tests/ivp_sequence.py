@@ -30,6 +30,12 @@ contact
     F = k_c (phi . q - y) + c (phi . q' - y'), until F falls to zero; the next contact
     starts when the penetration phi . q - y crosses zero upward after having been
     negative.
+
+A particle arriving at t <= T is followed, when contacts are followed, for a hub rotation
+``angle`` after its arrival (a contact on at the end of it is completed) and for at most
+``max_contacts`` contacts. A gap that reaches zero without going negative (touching) is
+no contact. Maxima are sampled on every piece's dense output and the best sample refined
+by a bounded scalar optimiser, as in :func:`reference.dense_max_abs`.
 """
 
 import functools
@@ -41,7 +47,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import eigh
 from scipy.optimize import minimize_scalar
 
-from bladestrike.impact import contact_damping
+from bladestrike.impact import CONTACT_MIN_RESTITUTION, contact_damping
 from bladestrike.quadrature import quadratures
 from bladestrike.rotating import stiffness_matrix
 
@@ -125,6 +131,10 @@ class _Sequence:
         self.samples_per_period = int(samples_per_period)
         self.particles = [_Particle(s, n, beam, omega, direction, model, contact_stiffness,
                                     angle) for s in strikes]
+        if model == "contact" and any(p.restitution < CONTACT_MIN_RESTITUTION
+                                      for p in self.particles):
+            raise ValueError(f"the contact model needs e >= {CONTACT_MIN_RESTITUTION:g} (its "
+                             f"dashpot grows without bound as e -> 0)")
         speed = max([abs(p.yd) for p in self.particles] + [0.0]) or 1.0
         self.scale = (speed / self.freq[0], speed)
         self.max_step = 2.0 * math.pi / self.freq[-1] / _STEPS_PER_PERIOD
@@ -415,7 +425,7 @@ def simulate(beam, n, omega, strikes, window, *, direction="chordwise", zeta=Non
     tip, tip_t = run.max_abs(run.tip)
     root, root_t = run.max_abs(run.root)
     return {
-        "contact_times": list(run.contact_times),
+        "contact_times": [float(t) for t in run.contact_times],
         "impulse": float(sum(p.impulse for p in run.particles)),
         "per_strike_impulse": [float(p.impulse) for p in run.particles],
         "per_strike_contacts": [p.contacts for p in run.particles],

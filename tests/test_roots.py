@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from bladestrike.roots import FOUND, GAVE_UP, NONE, first_root
+from bladestrike.roots import FOUND, GAVE_UP, NONE, first_root, stack_buffer
 
 
 def _g(amps, rates, y0, v):
@@ -42,7 +42,7 @@ def test_first_zero_against_dense_sampling(seed, damped):
     v = rng.normal() * 0.5 * np.abs(amps * rates).sum()
     horizon = 3.0
     g = _g(amps, rates, y0, v)
-    status, s = first_root(amps, rates, y0, v, horizon)
+    status, s = first_root(amps, rates, y0, v, horizon, stack_buffer())
     ref = _reference(g, horizon, int(horizon * w.max() * 400) + 20001)
     if ref is None:
         assert status == NONE
@@ -60,9 +60,9 @@ def test_touch_start_cases():
     amps = np.array([0.4 + 0.1j, -0.05 + 0.02j])
     u0 = amps.real.sum()
     u1 = (amps * rates).real.sum()
-    status, s = first_root(amps, rates, u0, u1 - 0.3, 2.0)        # closing at once
+    status, s = first_root(amps, rates, u0, u1 - 0.3, 2.0, stack_buffer())   # closing at once
     assert (status, s) == (FOUND, 0.0)
-    status, s = first_root(amps, rates, u0, u1 + 0.3, 2.0)        # opening
+    status, s = first_root(amps, rates, u0, u1 + 0.3, 2.0, stack_buffer())   # opening
     g = _g(amps, rates, u0, u1 + 0.3)
     ref = _reference(g, 2.0, 400001)
     assert status == FOUND and s == pytest.approx(ref, abs=1e-12)
@@ -81,7 +81,7 @@ def test_triple_zero_at_start_opens():
     y0 = a1 + a2
     v = 2 * b1 + 5 * b2
     g = _g(amps, rates, y0, v)
-    status, s = first_root(amps, rates, y0, v, 3.0)
+    status, s = first_root(amps, rates, y0, v, 3.0, stack_buffer())
     ref = _reference(g, 3.0, 600001)
     assert status == FOUND and s == pytest.approx(ref, abs=1e-11)
     assert s > 0.1
@@ -94,7 +94,7 @@ def test_negative_start_waits_for_the_gap_to_open():
     y0 = 0.5
     g = _g(amps, rates, y0, 0.0)
     assert g(0.0)[0] < 0
-    status, s = first_root(amps, rates, y0, 0.0, 2.0)
+    status, s = first_root(amps, rates, y0, 0.0, 2.0, stack_buffer())
     ref = _reference(g, 2.0, 200001)
     assert status == FOUND and s == pytest.approx(ref, abs=1e-12)
 
@@ -102,7 +102,7 @@ def test_negative_start_waits_for_the_gap_to_open():
 def test_separated_for_good_stops_early():
     rates = np.array([3j, 40j])
     amps = np.array([0.01 + 0j, 0.002j])
-    status, _ = first_root(amps, rates, 1.0, 2.0, 1e6)
+    status, _ = first_root(amps, rates, 1.0, 2.0, 1e6, stack_buffer())
     assert status == NONE
 
 
@@ -111,9 +111,9 @@ def test_grazes_are_not_contacts():
     # (at most the search gives up, saying so).
     rates = np.array([1j])
     amps = np.array([1.0 + 0j])
-    status, s = first_root(amps, rates, 1.0, 0.0, 20.0)
+    status, s = first_root(amps, rates, 1.0, 0.0, 20.0, stack_buffer())
     assert status in (NONE, GAVE_UP)
     # Lowered by 1e-9 it crosses: the first crossing, just before 2 pi, is found.
-    status, s = first_root(amps, rates, 1.0 - 1e-9, 0.0, 20.0)
+    status, s = first_root(amps, rates, 1.0 - 1e-9, 0.0, 20.0, stack_buffer())
     assert status == FOUND
     assert s == pytest.approx(2 * np.pi - np.sqrt(2e-9), abs=1e-9)

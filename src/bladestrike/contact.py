@@ -46,7 +46,7 @@ import math
 import numpy as np
 
 from ._jit import kernel
-from .roots import first_root
+from .roots import first_root, stack_buffer
 
 #: Grid steps per period of the fastest contact-phase mode.
 SAMPLES_PER_PERIOD = 16
@@ -238,7 +238,7 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, co
     outs = coefs[1:]
     # The end: the first zero of the force (certified, :mod:`bladestrike.roots`), or the
     # horizon; F = -Re sum (-g_j) exp(s_j t).
-    _, end = first_root(-coefs[0], s, 0.0, 0.0, horizon)
+    _, end = first_root(-coefs[0], s, 0.0, 0.0, horizon, stack_buffer())
     h = 2.0 * math.pi / (SAMPLES_PER_PERIOD * fastest)
     step = np.empty(m, dtype=np.complex128)
     ph = np.ones(m, dtype=np.complex128)            # exp(s_j t) at the current sample

@@ -241,14 +241,47 @@ def peak_tables(spec, duration):
         Number of modes with Omega_k d_l < SPLIT_PHASE: the low/high split of the bound.
     """
     n = spec.shape[1]
+    intervals, g = _grid_size(spec, duration)
+    tables = np.zeros((2, max(2 * n, 3)))
+    grid = np.empty((2 * n, g + 1), dtype=np.float32)
+    rot = np.empty((MAX_LEVEL + 1, 4, n))
+    half = np.empty(MAX_LEVEL + 1)
+    split = np.zeros(MAX_LEVEL + 1, dtype=np.int64)
+    fill_tables(spec, duration, tables, grid, rot, half, split)
+    return tables, grid, rot, half, split
+
+
+@kernel
+def _grid_size(spec, duration):
+    # Grid intervals of the window and entries G of one segment (module docstring).
+    n = spec.shape[1]
     fastest = spec[0, 0]
     for k in range(n):
         fastest = max(fastest, spec[0, k])
     intervals = max(1, int(math.ceil(duration * fastest * GRID_PER_PERIOD / (2.0 * math.pi))))
-    h = duration / intervals
-    g = min(intervals, max(64, SEGMENT_ENTRIES // n))
+    return intervals, min(intervals, max(64, SEGMENT_ENTRIES // n))
+
+
+@kernel
+def table_buffers(n):
+    """Buffers for :func:`fill_tables` and a workspace large enough for any window."""
+    g = max(64, SEGMENT_ENTRIES // n)
     tables = np.zeros((2, max(2 * n, 3)))
+    tables[1, 2] = g
     grid = np.empty((2 * n, g + 1), dtype=np.float32)
+    rot = np.empty((MAX_LEVEL + 1, 4, n))
+    half = np.empty(MAX_LEVEL + 1)
+    split = np.zeros(MAX_LEVEL + 1, dtype=np.int64)
+    return tables, grid, rot, half, split, _workspace(n, tables)
+
+
+@kernel
+def fill_tables(spec, duration, tables, grid, rot, half, split):
+    """:func:`peak_tables` into given buffers (``grid`` with at least G + 1 columns)."""
+    n = spec.shape[1]
+    intervals, g = _grid_size(spec, duration)
+    h = duration / intervals
+    split[:] = 0
     for k in range(n):
         for j in range(g + 1):
             c, s = _phasor(spec, k, j * h)
@@ -258,9 +291,6 @@ def peak_tables(spec, duration):
     tables[1, 0] = h
     tables[1, 1] = intervals
     tables[1, 2] = g
-    rot = np.empty((MAX_LEVEL + 1, 4, n))
-    half = np.empty(MAX_LEVEL + 1)
-    split = np.zeros(MAX_LEVEL + 1, dtype=np.int64)
     for lvl in range(MAX_LEVEL + 1):
         d = h / 2.0 ** (lvl + 1)
         half[lvl] = d
@@ -269,7 +299,6 @@ def peak_tables(spec, duration):
             rot[lvl, 2, k], rot[lvl, 3, k] = _phasor(spec, k, -d)
             if spec[0, k] * d < SPLIT_PHASE:
                 split[lvl] += 1
-    return tables, grid, rot, half, split
 
 
 @kernel
@@ -841,22 +870,34 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, eta, et
 
 
 @kernel
+def segment_peak(spec, c, eta, etadot, duration, rtol, own, a, b):
+    """max |c . eta| over [0, duration] of the free response from (eta, eta') and its time,
+    searched with tables of its own filled into the buffers ``own`` (:func:`table_buffers`);
+    ``a``, ``b`` (n,) are work buffers."""
+    tables, grid, rot, half, split, work = own
+    fill_tables(spec, duration, tables, grid, rot, half, split)
+    amplitudes(spec, c, eta, etadot, a, b)
+    peak, tau, _ = _peak_search(a, b, spec, duration, rtol, tables, grid, rot, half, split,
+                                work)
+    return peak, tau
+
+
+@kernel
 def window_peak(spec, c, eta, etadot, start, duration, rtol, tables, grid, rot, half, split,
-                work, a, b, back):
+                work, a, b, back, own):
     """max |c . eta| of the free response from (eta, eta') at ``start`` over [start, duration].
 
     The response is extended back to 0 and searched with the window's shared tables; when
     the extension's maximum falls before ``start`` (only possible for start > 0), the
-    interval is searched on its own (own tables). ``a``, ``b`` (n,) and ``back`` (2, n)
-    are work buffers. Returns (peak, its time from 0).
+    interval is searched on its own (:func:`segment_peak` in the buffers ``own``). ``a``,
+    ``b`` (n,) and ``back`` (2, n) are work buffers. Returns (peak, its time from 0).
     """
     advance(spec, eta, etadot, -start, back[0], back[1])
     amplitudes(spec, c, back[0], back[1], a, b)
     peak, tau, _ = _peak_search(a, b, spec, duration, rtol, tables, grid, rot, half, split,
                                 work)
     if tau < start:
-        amplitudes(spec, c, eta, etadot, a, b)
-        peak, tau, _ = peak_abs(a, b, spec, duration - start, rtol)
+        peak, tau = segment_peak(spec, c, eta, etadot, duration - start, rtol, own, a, b)
         tau += start
     return peak, tau
 
@@ -919,6 +960,7 @@ def strike_batch(model, impact, vectors, mass_matrix, table, spec, coef, strikes
         # Buffers allocated once per block: allocation inside the strike loop would make
         # the threads contend for the allocator.
         work = _workspace(n, tables)
+        own = table_buffers(n)
         buf = np.empty((7, n))
         phi, p, eta0, etadot0, a, b, mq = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6]
         after = np.empty((2, n))
@@ -970,7 +1012,7 @@ def strike_batch(model, impact, vectors, mass_matrix, table, spec, coef, strikes
                     continue
                 peak, tau = window_peak(spec, coef[w], after[0], after[1], t_end, duration,
                                         rtol, tables, grid, rot, half, split, work, a, b,
-                                        back)
+                                        back, own)
                 if phase_max[w, 0] > peak:
                     peak = phase_max[w, 0]
                     tau = phase_max[w, 1]

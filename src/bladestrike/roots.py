@@ -118,7 +118,13 @@ def envelope(amps, rates, s):
 
 
 @kernel
-def first_root(amps, rates, y0, v, horizon):
+def stack_buffer():
+    """Work buffer of :func:`first_root`."""
+    return np.empty((2 * LEVELS + 2, 3))
+
+
+@kernel
+def first_root(amps, rates, y0, v, horizon, stack):
     """First zero from above of g(s) = y0 + v s - Re sum_j C_j exp(r_j s) on [0, horizon].
 
     Parameters
@@ -129,6 +135,8 @@ def first_root(amps, rates, y0, v, horizon):
         Constant [unit of g] and slope [unit of g / s] of the linear part.
     horizon : float
         End of the search [s], >= 0.
+    stack : ndarray, shape (2 LEVELS + 2, 3)
+        Work buffer (:func:`stack_buffer`).
 
     Returns
     -------
@@ -169,7 +177,6 @@ def first_root(amps, rates, y0, v, horizon):
     h = horizon
     if fastest > 0.0:
         h = min(horizon, 2.0 * math.pi / (PER_PERIOD * fastest))
-    stack = np.empty((2 * LEVELS + 2, 3))
     budget = BUDGET + BUDGET_PER_INTERVAL * (horizon / h if h > 0.0 else 1.0)
     s0 = 0.0
     while s0 < horizon:

@@ -49,10 +49,10 @@ from .contact import sticking_phase
 from .impact import restitution_impulse
 from .kernel import (COL_BEAM_VELOCITY, COL_CONTACT_DURATION, COL_ENERGY, COL_IMPULSE,
                      COL_MAX_TIP, COL_PARTICLE_VELOCITY, IMPACT_RESTITUTION, N_COLUMNS,
-                     _transpose_times, _workspace, advance,
-                     amplitudes, impact_phase, peak_abs, peak_tables, window_peak)
+                     STRIKES_PER_BLOCK, _transpose_times, _workspace, advance, impact_phase,
+                     peak_tables, segment_peak, table_buffers, window_peak)
 from .modes import eval_phi_at
-from .roots import FOUND, GAVE_UP, envelope, first_root
+from .roots import FOUND, GAVE_UP, envelope, first_root, stack_buffer
 
 #: Approach speed, relative to the particle's first, below which a restitution impact is
 #: taken as plastic and followed by sticking.
@@ -160,8 +160,13 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
     for r in range(count):
         most = max(most, starts[r + 1] - starts[r])
     tables, grid, rot, half, split = peak_tables(spec, duration)
-    for r in prange(count):
+    blocks = (count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK
+    for blk in prange(blocks):
+        # Buffers allocated once per block of realizations (allocation inside the loop
+        # would make the threads contend for the allocator).
         work = _workspace(n, tables)
+        own = table_buffers(n)
+        stack = stack_buffer()
         buf = np.empty((5, n))
         phi, eta, etadot, a, b = buf[0], buf[1], buf[2], buf[3], buf[4]
         amps = np.empty(n, dtype=np.complex128)
@@ -177,173 +182,177 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         first = np.zeros(max(most, 1))
         active = np.zeros(max(most, 1), dtype=np.bool_)
         best = np.zeros((2, 2))
-        j0 = starts[r]
-        j1 = starts[r + 1]
-        eta[:] = 0.0
-        etadot[:] = 0.0
-        t = 0.0
-        nxt = j0
-        contacts = 0
-        contact_time = 0.0
-        impulse_total = 0.0
-        energy = 0.0
-        truncated = False
-        recorded = 0
-        steps = 0
-        idle = 16 * (j1 - j0) + 16
-        for c in range(times.shape[1]):
-            times[r, c] = np.nan
-        while True:
-            horizon = duration
-            if nxt < j1:
-                horizon = min(duration, max(t, strikes[0, nxt]))
-            # The earliest re-contact before the next arrival.
-            t_event = horizon
-            who = -1
-            for q in range(j1 - j0):
-                if not active[q]:
-                    continue
-                end = min(horizon, limit[q])
-                if end <= t:
-                    continue
-                _deflection(spec, pvec[q], eta, etadot, amps, rates)
-                status, s = first_root(amps, rates, y[q], v[q], end - t)
-                if status == GAVE_UP:
-                    active[q] = False       # unresolved: dropped, and said so
-                    truncated = True
-                elif status == FOUND and t + s < t_event:
-                    t_event = t + s
-                    who = q
-            # The free segment [t, t_event]: its maxima, then the state at its end.
-            if t_event > t:
-                for w in range(2):
-                    if not want[w]:
-                        continue
-                    if t_event >= duration:
-                        peak, tau = window_peak(spec, coef[w], eta, etadot, t, duration, rtol,
-                                                tables, grid, rot, half, split, work, a, b,
-                                                back)
-                    else:
-                        amplitudes(spec, coef[w], eta, etadot, a, b)
-                        peak, tau, _ = peak_abs(a, b, spec, t_event - t, rtol)
-                        tau += t
-                    if peak > best[w, 0]:
-                        best[w, 0] = peak
-                        best[w, 1] = tau
-            advance(spec, eta, etadot, t_event - t, after[0], after[1])
-            for q in range(j1 - j0):
-                y[q] += v[q] * (t_event - t)
-            eta[:] = after[0]
-            etadot[:] = after[1]
-            t = t_event
-            for q in range(j1 - j0):
-                if active[q] and limit[q] <= t and q != who:
-                    active[q] = False
-                    _deflection(spec, pvec[q], eta, etadot, amps, rates)
-                    if not _separated(amps, rates, y[q], v[q]):
-                        truncated = True
-            if t >= duration:
-                break
-            if who >= 0:
-                q = who
-            else:
-                # The next strike arrives.
-                q = nxt - j0
-                location = strikes[1, nxt]
-                eval_phi_at(table, location / length, phi)
-                _transpose_times(vectors, phi, pvec[q])
-                inv_mass[q] = 0.0
-                for k in range(n):
-                    inv_mass[q] += pvec[q, k] * pvec[q, k]
-                y[q] = _point(pvec[q], eta)
-                v[q] = strikes[4, nxt] - rigid * omega * (hub + location)
-                first[q] = -1.0
-                limit[q] = math.inf if omega == 0.0 else t + angle / omega
-                per_strike[STRIKE_BEAM_VELOCITY, nxt] = _point(pvec[q], etadot) - v[q] \
-                    + strikes[4, nxt]
-                per_strike[STRIKE_IMPULSE, nxt] = 0.0
-                per_strike[STRIKE_CONTACTS, nxt] = 0.0
-                per_strike[STRIKE_PARTICLE_VELOCITY, nxt] = strikes[4, nxt]
-                nxt += 1
-            i = j0 + q
-            p = pvec[q]
-            relative = _point(p, etadot) - v[q]
-            if not relative > 0.0:
-                # No approach (an arrival behind a receding point, or a graze): the
-                # particle flies on and may be caught later.
-                active[q] = recontact
-                steps += 1
-                if steps > idle:
-                    truncated = True        # no progress: give up on this realization
-                    break
-                continue
-            active[q] = recontact
-            if per_strike[STRIKE_CONTACTS, i] >= cap:
-                active[q] = False
-                truncated = True
-                continue
-            if first[q] < 0.0:
-                first[q] = relative
-            mass = strikes[2, i]
-            e = strikes[3, i]
-            if recontact:
-                end = min(duration, limit[q]) - t
-            else:
-                end = duration - t
-            if stick_ok and (e == 0.0 or relative <= CHATTER * first[q]):
-                # Plastic impact, then the beam carries the particle.
-                impulse, dv = restitution_impulse(relative, 0.0, mass, 0.0, inv_mass[q])
-                for k in range(n):
-                    etadot[k] -= impulse * p[k]
-                phase, ydot_end, _ = sticking_phase(spec, p, mass, eta, etadot, coef, end,
-                                                    after, phase_max)
-                impulse += mass * (ydot_end - v[q] - dv)
-                v[q] = ydot_end
-                gap = 0.0
-                if phase >= end and t + phase >= limit[q]:
-                    truncated = True        # still carried when the particle is dropped
-            else:
-                phase, dv, impulse, gap = impact_phase(impact, spec, p, inv_mass[q], mass, e,
-                                                       v[q], eta, etadot, coef, end, after,
-                                                       phase_max)
-                v[q] += dv
-            if recorded < times.shape[1]:
-                times[r, recorded] = t
-                recorded += 1
-            contacts += 1
-            per_strike[STRIKE_CONTACTS, i] += 1.0
-            per_strike[STRIKE_IMPULSE, i] += impulse
-            impulse_total += impulse
-            for w in range(2):
-                if want[w] and phase_max[w, 0] > best[w, 0]:
-                    best[w, 0] = phase_max[w, 0]
-                    best[w, 1] = t + phase_max[w, 1]
-            for qq in range(j1 - j0):
-                y[qq] += v[qq] * phase
-            eta[:] = after[0]
-            etadot[:] = after[1]
-            y[q] = _point(p, eta) + gap
-            t += phase
-            contact_time += phase
+        for r in range(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK)):
+            active[:] = False
+            best[:, :] = 0.0
+            j0 = starts[r]
+            j1 = starts[r + 1]
+            eta[:] = 0.0
+            etadot[:] = 0.0
+            t = 0.0
+            nxt = j0
+            contacts = 0
+            contact_time = 0.0
+            impulse_total = 0.0
             energy = 0.0
-            for k in range(n):
-                energy += 0.5 * (etadot[k] ** 2 + (spec[0, k] * eta[k]) ** 2)
-            per_strike[STRIKE_PARTICLE_VELOCITY, i] = v[q] + rigid * omega * (hub + strikes[1, i])
-        first_strike = j0 if j1 > j0 else -1
-        out[COL_BEAM_VELOCITY, r] = np.nan
-        out[COL_PARTICLE_VELOCITY, r] = np.nan
-        if first_strike >= 0:
-            out[COL_BEAM_VELOCITY, r] = per_strike[STRIKE_BEAM_VELOCITY, j0]
-            out[COL_PARTICLE_VELOCITY, r] = per_strike[STRIKE_PARTICLE_VELOCITY, j0]
-        out[COL_IMPULSE, r] = impulse_total
-        out[COL_ENERGY, r] = energy
-        for w in range(2):
-            out[COL_MAX_TIP + 2 * w, r] = best[w, 0] if want[w] else np.nan
-            out[COL_MAX_TIP + 2 * w + 1, r] = best[w, 1] if want[w] else np.nan
-        out[COL_CONTACT_DURATION, r] = contact_time
-        out[COL_CONTACTS, r] = contacts
-        out[COL_STRIKES, r] = j1 - j0
-        out[COL_TRUNCATED, r] = 1.0 if truncated else 0.0
-        if final.shape[0] > 0:
-            final[r, 0] = eta
-            final[r, 1] = etadot
+            truncated = False
+            recorded = 0
+            steps = 0
+            idle = 16 * (j1 - j0) + 16
+            for c in range(times.shape[1]):
+                times[r, c] = np.nan
+            while True:
+                horizon = duration
+                if nxt < j1:
+                    horizon = min(duration, max(t, strikes[0, nxt]))
+                # The earliest re-contact before the next arrival.
+                t_event = horizon
+                who = -1
+                for q in range(j1 - j0):
+                    if not active[q]:
+                        continue
+                    end = min(horizon, limit[q])
+                    if end <= t:
+                        continue
+                    _deflection(spec, pvec[q], eta, etadot, amps, rates)
+                    status, s = first_root(amps, rates, y[q], v[q], end - t, stack)
+                    if status == GAVE_UP:
+                        active[q] = False       # unresolved: dropped, and said so
+                        truncated = True
+                    elif status == FOUND and t + s < t_event:
+                        t_event = t + s
+                        who = q
+                # The free segment [t, t_event]: its maxima, then the state at its end.
+                if t_event > t:
+                    for w in range(2):
+                        if not want[w]:
+                            continue
+                        if t_event >= duration:
+                            peak, tau = window_peak(spec, coef[w], eta, etadot, t, duration,
+                                                    rtol, tables, grid, rot, half, split, work,
+                                                    a, b, back, own)
+                        else:
+                            peak, tau = segment_peak(spec, coef[w], eta, etadot, t_event - t,
+                                                     rtol, own, a, b)
+                            tau += t
+                        if peak > best[w, 0]:
+                            best[w, 0] = peak
+                            best[w, 1] = tau
+                advance(spec, eta, etadot, t_event - t, after[0], after[1])
+                for q in range(j1 - j0):
+                    y[q] += v[q] * (t_event - t)
+                eta[:] = after[0]
+                etadot[:] = after[1]
+                t = t_event
+                for q in range(j1 - j0):
+                    if active[q] and limit[q] <= t and q != who:
+                        active[q] = False
+                        _deflection(spec, pvec[q], eta, etadot, amps, rates)
+                        if not _separated(amps, rates, y[q], v[q]):
+                            truncated = True
+                if t >= duration:
+                    break
+                if who >= 0:
+                    q = who
+                else:
+                    # The next strike arrives.
+                    q = nxt - j0
+                    location = strikes[1, nxt]
+                    eval_phi_at(table, location / length, phi)
+                    _transpose_times(vectors, phi, pvec[q])
+                    inv_mass[q] = 0.0
+                    for k in range(n):
+                        inv_mass[q] += pvec[q, k] * pvec[q, k]
+                    y[q] = _point(pvec[q], eta)
+                    v[q] = strikes[4, nxt] - rigid * omega * (hub + location)
+                    first[q] = -1.0
+                    limit[q] = math.inf if omega == 0.0 else t + angle / omega
+                    per_strike[STRIKE_BEAM_VELOCITY, nxt] = _point(pvec[q], etadot) - v[q] \
+                        + strikes[4, nxt]
+                    per_strike[STRIKE_IMPULSE, nxt] = 0.0
+                    per_strike[STRIKE_CONTACTS, nxt] = 0.0
+                    per_strike[STRIKE_PARTICLE_VELOCITY, nxt] = strikes[4, nxt]
+                    nxt += 1
+                i = j0 + q
+                p = pvec[q]
+                relative = _point(p, etadot) - v[q]
+                if not relative > 0.0:
+                    # No approach (an arrival behind a receding point, or a graze): the
+                    # particle flies on and may be caught later.
+                    active[q] = recontact
+                    steps += 1
+                    if steps > idle:
+                        truncated = True        # no progress: give up on this realization
+                        break
+                    continue
+                active[q] = recontact
+                if per_strike[STRIKE_CONTACTS, i] >= cap:
+                    active[q] = False
+                    truncated = True
+                    continue
+                if first[q] < 0.0:
+                    first[q] = relative
+                mass = strikes[2, i]
+                e = strikes[3, i]
+                if recontact:
+                    end = min(duration, limit[q]) - t
+                else:
+                    end = duration - t
+                if stick_ok and (e == 0.0 or relative <= CHATTER * first[q]):
+                    # Plastic impact, then the beam carries the particle.
+                    impulse, dv = restitution_impulse(relative, 0.0, mass, 0.0, inv_mass[q])
+                    for k in range(n):
+                        etadot[k] -= impulse * p[k]
+                    phase, ydot_end, _ = sticking_phase(spec, p, mass, eta, etadot, coef, end,
+                                                        after, phase_max)
+                    impulse += mass * (ydot_end - v[q] - dv)
+                    v[q] = ydot_end
+                    gap = 0.0
+                    if phase >= end and t + phase >= limit[q]:
+                        truncated = True        # still carried when the particle is dropped
+                else:
+                    phase, dv, impulse, gap = impact_phase(impact, spec, p, inv_mass[q], mass, e,
+                                                           v[q], eta, etadot, coef, end, after,
+                                                           phase_max)
+                    v[q] += dv
+                if recorded < times.shape[1]:
+                    times[r, recorded] = t
+                    recorded += 1
+                contacts += 1
+                per_strike[STRIKE_CONTACTS, i] += 1.0
+                per_strike[STRIKE_IMPULSE, i] += impulse
+                impulse_total += impulse
+                for w in range(2):
+                    if want[w] and phase_max[w, 0] > best[w, 0]:
+                        best[w, 0] = phase_max[w, 0]
+                        best[w, 1] = t + phase_max[w, 1]
+                for qq in range(j1 - j0):
+                    y[qq] += v[qq] * phase
+                eta[:] = after[0]
+                etadot[:] = after[1]
+                y[q] = _point(p, eta) + gap
+                t += phase
+                contact_time += phase
+                energy = 0.0
+                for k in range(n):
+                    energy += 0.5 * (etadot[k] ** 2 + (spec[0, k] * eta[k]) ** 2)
+                per_strike[STRIKE_PARTICLE_VELOCITY, i] = \
+                    v[q] + rigid * omega * (hub + strikes[1, i])
+            first_strike = j0 if j1 > j0 else -1
+            out[COL_BEAM_VELOCITY, r] = np.nan
+            out[COL_PARTICLE_VELOCITY, r] = np.nan
+            if first_strike >= 0:
+                out[COL_BEAM_VELOCITY, r] = per_strike[STRIKE_BEAM_VELOCITY, j0]
+                out[COL_PARTICLE_VELOCITY, r] = per_strike[STRIKE_PARTICLE_VELOCITY, j0]
+            out[COL_IMPULSE, r] = impulse_total
+            out[COL_ENERGY, r] = energy
+            for w in range(2):
+                out[COL_MAX_TIP + 2 * w, r] = best[w, 0] if want[w] else np.nan
+                out[COL_MAX_TIP + 2 * w + 1, r] = best[w, 1] if want[w] else np.nan
+            out[COL_CONTACT_DURATION, r] = contact_time
+            out[COL_CONTACTS, r] = contacts
+            out[COL_STRIKES, r] = j1 - j0
+            out[COL_TRUNCATED, r] = 1.0 if truncated else 0.0
+            if final.shape[0] > 0:
+                final[r, 0] = eta
+                final[r, 1] = etadot
