@@ -563,7 +563,7 @@ def _strike_sequence(solution, location, mass, restitution, time, window, partic
         linear_validity_exceeded=exceeded, impact=ImpactModel.of(impact),
         contact_duration=float(r["contact_duration"][0]),
         damping=validation.damping(damping, solution.n), contacts=int(r["contacts"][0]),
-        contact_times=tuple(time + times[np.isfinite(times)]),
+        contact_times=tuple(float(time + x) for x in times[np.isfinite(times)]),
         recontact_truncated=bool(r["recontact_truncated"][0]), sequence=rerun)
 
 
