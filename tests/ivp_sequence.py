@@ -27,9 +27,11 @@ restitution
     falls to zero; the plastic impact and the carrying count as one contact.
 contact
     A spring k_c and a dashpot c = contact_damping(e, k_c, m) act in contact,
-    F = k_c (phi . q - y) + c (phi . q' - y'), until F falls to zero; the next contact
-    starts when the penetration phi . q - y crosses zero upward after having been
-    negative.
+    F = k_c (phi . q - y) + c (phi . q' - y'), until F falls to zero. The dashpot may end
+    a contact with the spring still compressed (phi . q - y > 0); the contact then resumes
+    when the free-flight force F rises through zero again, unless the penetration
+    vanishes first. Otherwise the next contact starts when the penetration crosses zero
+    upward after having been negative.
 
 A particle arriving at t <= T is followed, when contacts are followed, for a hub rotation
 ``angle`` after its arrival (a contact on at the end of it is completed) and for at most
@@ -97,6 +99,7 @@ class _Particle:
         self.yd = self.velocity - self.rigid
         self.t_ref = self.time
         self.fresh = None
+        self.overlap = False
         self.contacts = 0
         self.impulse = 0.0
         self.first_rel = None
@@ -179,7 +182,11 @@ class _Sequence:
         if p.first_rel is None:
             p.first_rel = rel
         p.start = self.t
-        p.y = p.phi @ self.q
+        if p.overlap:                       # resumed: the spring is still compressed
+            p.y = p.y + p.yd * (self.t - p.t_ref)
+            p.overlap = False
+        else:
+            p.y = p.phi @ self.q
         p.start_yd = p.yd
         if self.model == "contact":
             p.state = "spring"
@@ -213,6 +220,7 @@ class _Sequence:
             # The dashpot leaves a penetration (a negative gap) at separation; without it
             # the gap is zero there and opens.
             p.fresh = None if p.damping > 0.0 else self.t
+            p.overlap = self.model == "contact" and p.phi @ self.q - p.y > 0.0
 
     def _stuck_forces(self):
         qdd = np.linalg.solve(self._effective_mass(), -self.C @ self.qd - self.K @ self.q)
@@ -273,15 +281,28 @@ class _Sequence:
         def spring_event(p, j):
             return lambda t, s: spring_force(p, j, s)
 
+        def free_force(p):
+            # The spring force a free particle would feel (contact resumes when it rises
+            # through zero while the spring is still compressed).
+            def event(t, s):
+                y = p.y + p.yd * (t - p.t_ref)
+                return k_c * (p.phi @ s[:n] - y) + p.damping * (p.phi @ s[n:2 * n] - p.yd)
+            return event
+
+        def penetration(p):
+            return lambda t, s: p.phi @ s[:n] - (p.y + p.yd * (t - p.t_ref))
+
         def stuck_event(p):
             return lambda t, s: p.mass * (p.phi @ rhs(t, s)[n:2 * n])
 
-        kinds = ([("gap", p, gap_event(p)) for p in free]
+        kinds = ([("gap", p, gap_event(p)) for p in free if not p.overlap]
+                 + [("resume", p, free_force(p)) for p in free if p.overlap]
+                 + [("open", p, penetration(p)) for p in free if p.overlap]
                  + [("spring", p, spring_event(p, 2 * n + 2 * i)) for i, p in enumerate(spring)]
                  + [("stuck", p, stuck_event(p)) for p in stuck])
-        for _, _, event in kinds:
+        for kind, _, event in kinds:
             event.terminal = True
-            event.direction = -1.0
+            event.direction = 1.0 if kind == "resume" else -1.0
         s0 = np.concatenate([self.q, self.qd] + [[p.y, p.yd] for p in spring])
         dq, dv = self.scale
         atol = _ATOL * np.concatenate([np.full(n, dq), np.full(n, dv),
@@ -309,8 +330,11 @@ class _Sequence:
                     p.state = "gone"
             return
         kind, p, _ = kinds[fired[0]]
-        if kind == "gap":
+        if kind == "gap" or kind == "resume":
             self._contact(p, p.phi @ self.qd - p.yd)
+        elif kind == "open":
+            p.overlap = False
+            p.fresh = self.t
         elif kind == "spring":
             self._end(p)
         else:

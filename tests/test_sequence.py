@@ -81,7 +81,9 @@ def test_recontact_sequence_against_solve_ivp_with_events(paper_solution, case):
 
 def test_contact_model_recontact_against_solve_ivp(paper_solution):
     model = ImpactModel("contact", contact_stiffness=1e5)
-    for a, m, e in ((5.0, 1.0, 0.8), (4.0, 0.5, 0.3), (5.0, 5.0, 1.0)):
+    # (5, 0.5, 0.5): the dashpot ends contacts with the spring compressed, and the beam,
+    # still pressing, engages the particle again before the gap opens.
+    for a, m, e in ((5.0, 1.0, 0.8), (4.0, 0.5, 0.3), (5.0, 5.0, 1.0), (5.0, 0.5, 0.5)):
         r = sequence_many(paper_solution, [0, 1], 0.0, a, m, e, window=0.1, contact_times=200,
                           impact=model)
         ref = simulate(PAPER_BEAM, 7, 5.0, [{"time": 0.0, "location": a, "mass": m,

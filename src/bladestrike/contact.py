@@ -124,8 +124,9 @@ def sticking_matrix(spec, p, mass):
 
 
 @kernel
-def _start(spec, p, eta0, etadot0, ydot0, particle):
-    # Initial state: (eta, y, eta', y') with y = p . eta when ``particle``, else (eta, eta').
+def _start(spec, p, eta0, etadot0, overlap, ydot0, particle):
+    # Initial state: (eta, y, eta', y') with y = p . eta - overlap when ``particle``, else
+    # (eta, eta').
     n = spec.shape[1]
     N = n + 1 if particle else n
     z0 = np.zeros(2 * N, dtype=np.complex128)
@@ -135,7 +136,7 @@ def _start(spec, p, eta0, etadot0, ydot0, particle):
         z0[N + k] = etadot0[k]
         pe += p[k] * eta0[k]
     if particle:
-        z0[n] = pe
+        z0[n] = pe - overlap
         z0[N + n] = ydot0
     return z0
 
@@ -168,26 +169,27 @@ def _rows(spec, p, mass, stiffness, damping, coef, particle):
 
 
 @kernel
-def _solution(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle):
+def _solution(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, particle):
     # Eigen-decomposition A = W diag(s) W^-1 and amplitudes beta = W^-1 z(0) of one phase.
     if particle:
         a = contact_matrix(spec, p, mass, stiffness, damping)
     else:
         a = sticking_matrix(spec, p, mass)
     s, w = np.linalg.eig(a)
-    return s, w, np.linalg.solve(w, _start(spec, p, eta0, etadot0, ydot0, particle))
+    return s, w, np.linalg.solve(w, _start(spec, p, eta0, etadot0, overlap, ydot0, particle))
 
 
 @kernel
-def phase_series(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, coef, tau,
-                 out):
+def phase_series(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, particle,
+                 coef, tau, out):
     """Linear outputs during a contact (``particle`` True) or sticking phase.
 
     Parameters are those of :func:`contact_phase` and :func:`sticking_phase`; ``coef``
     has shape (P, n), ``tau`` shape (T,) [s] (times since the phase began, within it),
     and ``out`` (P, T) is written.
     """
-    s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle)
+    s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0,
+                           particle)
     rows = _rows(spec, p, mass, stiffness, damping, coef, particle)
     for o in range(coef.shape[0]):
         for j in range(s.shape[0]):
@@ -216,13 +218,14 @@ def _series(g, s, t):
 
 
 @kernel
-def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, coef, horizon,
-           state_out, maxima):
+def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, particle, coef,
+           horizon, state_out, maxima):
     # One contact or sticking phase: its end, the state there (eta, eta' into state_out)
     # and the output maxima; returns (end, y' and y at the end).
     n = spec.shape[1]
     N = n + 1 if particle else n
-    s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle)
+    s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0,
+                           particle)
     rows = _rows(spec, p, mass, stiffness, damping, coef, particle)
     # Coefficients of the force and of the outputs: g_j = (row . W[:, j]) beta_j.
     m = 2 * N
@@ -312,8 +315,8 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, particle, co
 
 
 @kernel
-def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef, horizon,
-                  state_out, maxima):
+def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, coef,
+                  horizon, state_out, maxima):
     """The contact phase of one strike: its end, the state there, and the output maxima.
 
     Parameters
@@ -322,6 +325,9 @@ def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef,
         As :func:`contact_matrix`.
     eta0, etadot0 : ndarray, shape (n,)
         Modal state at the start of contact.
+    overlap : float
+        Penetration p . eta0 - y at the start [m]: 0 at a first touch, > 0 when a contact
+        that the dashpot ended resumes before the gap has opened.
     ydot0 : float
         Particle velocity relative to the rigid motion of the point, v_m - v_rigid [m/s];
         the approach speed is p . etadot0 - ydot0 > 0.
@@ -343,7 +349,7 @@ def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, coef,
         y' [m/s] and y [m] at the end of contact (the penetration p . eta - y there is not
         0 when the dashpot ends the contact).
     """
-    return _phase(spec, p, mass, stiffness, damping, eta0, etadot0, ydot0, True, coef,
+    return _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, True, coef,
                   horizon, state_out, maxima)
 
 
@@ -356,5 +362,5 @@ def sticking_phase(spec, p, mass, eta0, etadot0, coef, horizon, state_out, maxim
     duration [s] and the particle's velocity and displacement relative to the rigid motion
     when it leaves, p . eta' [m/s] and p . eta [m].
     """
-    return _phase(spec, p, mass, 0.0, 0.0, eta0, etadot0, 0.0, False, coef, horizon,
+    return _phase(spec, p, mass, 0.0, 0.0, eta0, etadot0, 0.0, 0.0, False, coef, horizon,
                   state_out, maxima)

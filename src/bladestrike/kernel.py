@@ -798,8 +798,8 @@ def amplitudes(spec, c, eta, etadot, a, b):
 
 
 @kernel
-def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, eta, etadot, coef,
-                 horizon, after, maxima):
+def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap, eta, etadot,
+                 coef, horizon, after, maxima):
     """One impact of a particle on the beam in its current state, by the chosen model.
 
     Parameters
@@ -815,6 +815,10 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, eta, et
     ydot : float
         Particle velocity relative to the rigid motion of the point [m/s]; the approach
         speed is p . eta' - ydot.
+    overlap : float
+        Penetration of the contact model's spring at the start [m] (0 at a first touch; > 0
+        when a contact its dashpot ended resumes before the gap opened: then the contact
+        starts without approach speed).
     eta, etadot : ndarray, shape (n,)
         Modal state at the start of the impact.
     coef : ndarray, shape (2, n)
@@ -847,12 +851,12 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, eta, et
         after[0, k] = eta[k]
         after[1, k] = etadot[k]
     maxima[:, :] = 0.0
-    if not relative > 0.0:
+    if not (relative > 0.0 or (code == IMPACT_CONTACT and overlap > 0.0)):
         return 0.0, 0.0, 0.0, 0.0
     if code == IMPACT_CONTACT:
         end, ydot_end, y_end = contact_phase(
             spec, p, mass, impact[1], contact_damping(restitution, impact[1], mass), eta,
-            etadot, ydot, coef, horizon, after, maxima)
+            etadot, overlap, ydot, coef, horizon, after, maxima)
         u_end = 0.0
         for k in range(n):
             u_end += p[k] * after[0, k]
@@ -989,7 +993,7 @@ def strike_batch(model, impact, vectors, mass_matrix, table, spec, coef, strikes
                 etadot0[:] = 0.0
             t_end, dv, impulse, _ = impact_phase(
                 impact, spec, p, inverse_mass, strikes[1, i], strikes[2, i],
-                strikes[3, i] - v_rigid, eta0, etadot0, coef, duration, after, phase_max)
+                strikes[3, i] - v_rigid, 0.0, eta0, etadot0, coef, duration, after, phase_max)
             # The free response from t_end, extended back to the start of the impact.
             advance(spec, after[0], after[1], -t_end, eta0, etadot0)
             energy = 0.0

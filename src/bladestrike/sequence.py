@@ -46,7 +46,7 @@ from numba import prange
 
 from ._jit import kernel, parallel_kernel
 from .contact import sticking_phase
-from .impact import restitution_impulse
+from .impact import contact_damping, restitution_impulse
 from .kernel import (COL_BEAM_VELOCITY, COL_CONTACT_DURATION, COL_ENERGY, COL_IMPULSE,
                      COL_MAX_TIP, COL_PARTICLE_VELOCITY, IMPACT_RESTITUTION, N_COLUMNS,
                      STRIKES_PER_BLOCK, _transpose_times, _workspace, advance, impact_phase,
@@ -170,6 +170,8 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         buf = np.empty((5, n))
         phi, eta, etadot, a, b = buf[0], buf[1], buf[2], buf[3], buf[4]
         amps = np.empty(n, dtype=np.complex128)
+        amps2 = np.empty(n, dtype=np.complex128)
+        amps3 = np.empty(n, dtype=np.complex128)
         rates = np.empty(n, dtype=np.complex128)
         after = np.empty((2, n))
         back = np.empty((2, n))
@@ -181,9 +183,11 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         limit = np.zeros(max(most, 1))
         first = np.zeros(max(most, 1))
         active = np.zeros(max(most, 1), dtype=np.bool_)
+        overlapping = np.zeros(max(most, 1), dtype=np.bool_)
         best = np.zeros((2, 2))
         for r in range(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK)):
             active[:] = False
+            overlapping[:] = False
             best[:, :] = 0.0
             j0 = starts[r]
             j1 = starts[r + 1]
@@ -205,9 +209,11 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                 horizon = duration
                 if nxt < j1:
                     horizon = min(duration, max(t, strikes[0, nxt]))
-                # The earliest re-contact before the next arrival.
+                # The earliest re-contact before the next arrival (or the opening of a gap
+            # left closed by the contact dashpot).
                 t_event = horizon
                 who = -1
+                opening = False
                 for q in range(j1 - j0):
                     if not active[q]:
                         continue
@@ -215,13 +221,33 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                     if end <= t:
                         continue
                     _deflection(spec, pvec[q], eta, etadot, amps, rates)
-                    status, s = first_root(amps, rates, y[q], v[q], end - t, stack)
+                    opens = False
+                    if overlapping[q]:
+                        # The dashpot ended the contact with the spring still compressed:
+                        # the contact resumes when the free-flight force k d + c d' turns
+                        # compressive again (a zero of g + (c / k) g'), unless the
+                        # penetration d = -g vanishes first (the gap opens).
+                        ck = contact_damping(strikes[3, j0 + q], impact[1],
+                                             strikes[2, j0 + q]) / impact[1]
+                        for k in range(n):
+                            amps2[k] = amps[k] * (1.0 + ck * rates[k])
+                            amps3[k] = -amps[k]
+                        status, s = first_root(amps2, rates, y[q] + ck * v[q], v[q], end - t,
+                                               stack)
+                        status2, s2 = first_root(amps3, rates, -y[q], -v[q], end - t, stack)
+                        if status2 == FOUND and (status != FOUND or s2 < s):
+                            status, s, opens = FOUND, s2, True
+                        elif status2 == GAVE_UP:
+                            status = GAVE_UP
+                    else:
+                        status, s = first_root(amps, rates, y[q], v[q], end - t, stack)
                     if status == GAVE_UP:
                         active[q] = False       # unresolved: dropped, and said so
                         truncated = True
                     elif status == FOUND and t + s < t_event:
                         t_event = t + s
                         who = q
+                        opening = opens
                 # The free segment [t, t_event]: its maxima, then the state at its end.
                 if t_event > t:
                     for w in range(2):
@@ -275,8 +301,12 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                     nxt += 1
                 i = j0 + q
                 p = pvec[q]
+                if who >= 0 and opening:
+                    overlapping[q] = False      # the gap opens: a first touch comes next
+                    continue
                 relative = _point(p, etadot) - v[q]
-                if not relative > 0.0:
+                overlap = _point(p, eta) - y[q] if overlapping[q] else 0.0
+                if not (relative > 0.0 or overlap > 0.0):
                     # No approach (an arrival behind a receding point, or a graze): the
                     # particle flies on and may be caught later.
                     active[q] = recontact
@@ -312,9 +342,10 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                         truncated = True        # still carried when the particle is dropped
                 else:
                     phase, dv, impulse, gap = impact_phase(impact, spec, p, inv_mass[q], mass, e,
-                                                           v[q], eta, etadot, coef, end, after,
-                                                           phase_max)
+                                                           v[q], overlap, eta, etadot, coef, end,
+                                                           after, phase_max)
                     v[q] += dv
+                    overlapping[q] = gap < 0.0
                 if recorded < times.shape[1]:
                     times[r, recorded] = t
                     recorded += 1

@@ -588,7 +588,7 @@ def _phase(solution, impact, location, mass, restitution, particle_velocity, sta
             if solution.direction == "chordwise" else 0.0
         return phase_series, (kernel.spectrum(freq, zeta), p, float(mass), k,
                               contact_damping(float(restitution), k, float(mass)), eta[0],
-                              eta[1], float(particle_velocity) - rigid, True)
+                              eta[1], 0.0, float(particle_velocity) - rigid, True)
     width = pulse_width(duration, float(mass), density, aspect,
                         beam_velocity - float(particle_velocity))
     return pulse_series, (freq, p, int(shape), width, float(impulse), eta[0], eta[1])
