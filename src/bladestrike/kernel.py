@@ -115,9 +115,12 @@ IMPACT_PULSE = IMPACT_MODELS.index("pulse")
 
 @inline_kernel
 def _phasor(spec, k, t):
-    # exp(s_k t) = exp(-sigma_k t) (cos, sin)(omega_k t): mode k's phasor at time t.
-    g = math.exp(-spec[1, k] * t)
+    # exp(s_k t) = exp(-sigma_k t) (cos, sin)(omega_k t): mode k's phasor at time t (no
+    # exponential for an undamped mode).
     x = spec[2, k] * t
+    if spec[1, k] == 0.0:
+        return math.cos(x), math.sin(x)
+    g = math.exp(-spec[1, k] * t)
     return g * math.cos(x), g * math.sin(x)
 
 
@@ -779,6 +782,10 @@ def advance(spec, eta, etadot, tau, eta_out, etadot_out):
 
     eta(tau) = exp(-sigma tau) (eta cos omega tau + (eta' + sigma eta) / omega sin omega tau).
     """
+    if tau == 0.0:
+        eta_out[:] = eta
+        etadot_out[:] = etadot
+        return
     for k in range(spec.shape[1]):
         c, sn = _phasor(spec, k, tau)
         sg = spec[1, k]
