@@ -167,3 +167,19 @@ def test_bad_flock_scenes_are_refused(tmp_path, change, match, capsys):
     path.write_text(text)
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
     assert not (tmp_path / "out").exists()
+
+
+def test_summary_counts_realizations(flock_run, tmp_path):
+    from bladestrike.summary import campaign_summary, format_summary
+
+    scene, out, df, per = flock_run
+    s = campaign_summary(out, ["max_tip_deflection=0.5"])
+    assert s["rows"] == "realizations" and s["strikes"] == len(df)
+    assert s["columns"]["contacts"]["mean"] == pytest.approx(df["contacts"].mean())
+    assert s["thresholds"][0]["exceedances"] == int((df["max_tip_deflection"] > 0.5).sum())
+    assert format_summary(s).startswith(f"{len(df):,} realizations")
+    plain = tmp_path / "plain"
+    run_campaign(parse_scene(flock_text(table="false", rows=50).replace(
+        "recontact = true", "recontact = false").split("[flock]")[0]
+        + '[outputs]\ncolumns = ["impulse"]\n'), plain)
+    assert campaign_summary(plain)["rows"] == "strikes"

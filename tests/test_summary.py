@@ -159,7 +159,8 @@ def test_summary_json(campaign, capsys):
     assert main(["summary", str(out), "--json", "--threshold", "max_tip_deflection=0.1",
                  "--threshold", "impulse=0.2"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert set(doc) == {"strikes", "columns", "thresholds", "complete"}
+    assert set(doc) == {"strikes", "columns", "thresholds", "complete", "rows"}
+    assert doc["rows"] == "strikes"
     assert doc["complete"] is True
     assert doc["strikes"] == N and list(doc["columns"]) == OUTPUTS
     assert doc["columns"]["impulse"]["mean"] == pytest.approx(df["impulse"].mean(), rel=1e-12)

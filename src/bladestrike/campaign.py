@@ -417,6 +417,20 @@ def read_strikes(out):
     return df.sort_values(["strike_id", "strike"], ignore_index=True)
 
 
+def is_sequence(out):
+    """Whether the campaign's rows are realizations of impact sequences (its modal model
+    in the Parquet metadata records re-contact and flock settings)."""
+    import pyarrow.parquet as pq
+
+    store = Store(out)
+    files = [n for n in store.names() if n.startswith("part-") and n.endswith(".parquet")]
+    if not files:
+        return False
+    with store.fs.open_input_file(store.path(files[0])) as f:
+        meta = pq.read_schema(f).metadata or {}
+    return "recontact" in json.loads(meta.get(b"bladestrike.modal_model", b"{}"))
+
+
 def is_complete(out):
     return Store(out).exists(SUCCESS)
 

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .campaign import INPUT_COLUMNS, is_complete, read_campaign
+from .campaign import INPUT_COLUMNS, is_complete, is_sequence, read_campaign
 from .outputs import COLUMNS
 
 QUANTILES = (0.01, 0.05, 0.50, 0.95, 0.99, 0.999)
@@ -87,14 +87,15 @@ def summarize(df, thresholds=()):
 def format_summary(s):
     """The summary as a readable text table."""
     keys = ["mean", "std"] + [f"q{100 * p:g}" for p in QUANTILES]
-    lines = [f"{s['strikes']:,} strikes" + ("" if s.get("complete", True) else
+    rows = s.get("rows", "strikes")
+    lines = [f"{s['strikes']:,} {rows}" + ("" if s.get("complete", True) else
              "  (WARNING: the campaign is incomplete; these are the rows written so far — "
              "finish it with `bladestrike run ... --resume`)"),
              f"{'column':26s}{'unit':>7s}" + "".join(f"{k:>13s}" for k in keys)]
     flags = []
     for c, st in s["columns"].items():
         if "fraction" in st:
-            flags.append(f"{c}: {st['true']:,} of {st['count']:,} strikes "
+            flags.append(f"{c}: {st['true']:,} of {st['count']:,} {rows} "
                          f"({st['fraction']:.6g}; 95 % Wilson interval [{st['ci95_low']:.6g}, "
                          f"{st['ci95_high']:.6g}])")
             continue
@@ -147,12 +148,15 @@ def campaign_summary(out, thresholds=(), plot=None):
     """Read a campaign directory and summarise it (see :func:`summarize`).
 
     The result also says whether the campaign is complete (``"complete"``); an
-    interrupted one is summarised from the rows it has, and says so.
+    interrupted one is summarised from the rows it has, and says so. ``"rows"`` is
+    ``"strikes"``, or ``"realizations"`` for a sequence campaign (re-contact or flock),
+    whose ``"strikes"`` count is then its number of rows.
     """
     df = read_campaign(out)
     parsed = [parse_threshold(t, output_columns(df)) for t in thresholds]
     s = summarize(df, parsed)
     s["complete"] = is_complete(out)
+    s["rows"] = "realizations" if is_sequence(out) else "strikes"
     if plot is not None:
         plot_summary(df, plot, parsed)
     return s
