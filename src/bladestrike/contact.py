@@ -46,7 +46,7 @@ import math
 import numpy as np
 
 from ._jit import kernel
-from .roots import first_root, stack_buffer
+from .roots import exp_sum, first_root, stack_buffer
 
 #: Grid steps per period of the fastest contact-phase mode.
 SAMPLES_PER_PERIOD = 16
@@ -204,20 +204,6 @@ def phase_series(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot
 
 
 @kernel
-def _series(g, s, t):
-    # Re sum_j g_j exp(s_j t) and its first two derivatives.
-    y = 0.0
-    yp = 0.0
-    ypp = 0.0
-    for j in range(s.shape[0]):
-        e = g[j] * np.exp(s[j] * t)
-        y += e.real
-        yp += (s[j] * e).real
-        ypp += (s[j] * s[j] * e).real
-    return y, yp, ypp
-
-
-@kernel
 def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, particle, coef,
            horizon, state_out, maxima):
     # One contact or sticking phase: its end, the state there (eta, eta' into state_out)
@@ -278,7 +264,7 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, par
         t0 = tbest[o]
         x = t0
         for _ in range(NEWTON_STEPS):
-            _, yp, ypp = _series(g, s, x)
+            _, yp, ypp, _ = exp_sum(g, s, x)
             if ypp == 0.0:
                 break
             xn = min(max(x - yp / ypp, max(0.0, t0 - h)), min(end, t0 + h))
@@ -286,7 +272,7 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, par
                 break
             x = xn
         for cand in (x, end):
-            v = abs(_series(g, s, cand)[0])
+            v = abs(exp_sum(g, s, cand)[0])
             if v > best[o]:
                 best[o] = v
                 tbest[o] = cand

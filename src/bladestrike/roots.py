@@ -51,8 +51,8 @@ GAVE_UP = 2
 
 
 @kernel
-def _values(amps, rates, y0, v, s):
-    # g and its first three derivatives at s.
+def exp_sum(amps, rates, s):
+    """Re sum_j C_j exp(r_j s) and its first three derivatives in s."""
     u0 = 0.0
     u1 = 0.0
     u2 = 0.0
@@ -66,6 +66,13 @@ def _values(amps, rates, y0, v, s):
         u2 += term.real
         term *= rates[j]
         u3 += term.real
+    return u0, u1, u2, u3
+
+
+@kernel
+def _values(amps, rates, y0, v, s):
+    # g and its first three derivatives at s.
+    u0, u1, u2, u3 = exp_sum(amps, rates, s)
     return y0 + v * s - u0, v - u1, -u2, -u3
 
 

@@ -127,19 +127,7 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     kernel.strike_batch(model, impact.array(), np.ascontiguousarray(solution.vectors),
                         np.ascontiguousarray(solution.quad.M), mode_table(n), spec, coef,
                         strikes, state_arr, peak_rtol, window, want, out, modal_arr)
-    result = {
-        "beam_velocity": out[kernel.COL_BEAM_VELOCITY],
-        "particle_velocity": out[kernel.COL_PARTICLE_VELOCITY],
-        "impulse": out[kernel.COL_IMPULSE],
-        "energy": out[kernel.COL_ENERGY],
-        "max_tip_deflection": out[kernel.COL_MAX_TIP],
-        "time_of_max_tip": out[kernel.COL_TIME_TIP],
-        "max_root_moment": out[kernel.COL_MAX_ROOT],
-        "time_of_max_root": out[kernel.COL_TIME_ROOT],
-        "contact_duration": out[kernel.COL_CONTACT_DURATION],
-    }
-    if "tip" in peaks:
-        result["linear_validity_exceeded"] = result["max_tip_deflection"] > linear_limit * L
+    result = _columns(out, peaks, linear_limit * L)
     if modal:
         result["modal"] = modal_arr
     return result
@@ -170,6 +158,25 @@ def _validate(solution, location, mass, restitution, particle_velocity, window, 
     for p in peaks:
         validation.choice("peaks", p, PEAKS)
     return strikes, window, peak_rtol, linear_limit, spec
+
+
+def _columns(out, peaks, limit):
+    # The named columns of a kernel's ``out`` rows shared by strike_batch and
+    # sequence_batch, with the linear-validity flag when the tip peak was searched.
+    result = {
+        "beam_velocity": out[kernel.COL_BEAM_VELOCITY],
+        "particle_velocity": out[kernel.COL_PARTICLE_VELOCITY],
+        "impulse": out[kernel.COL_IMPULSE],
+        "energy": out[kernel.COL_ENERGY],
+        "max_tip_deflection": out[kernel.COL_MAX_TIP],
+        "time_of_max_tip": out[kernel.COL_TIME_TIP],
+        "max_root_moment": out[kernel.COL_MAX_ROOT],
+        "time_of_max_root": out[kernel.COL_TIME_ROOT],
+        "contact_duration": out[kernel.COL_CONTACT_DURATION],
+    }
+    if "tip" in peaks:
+        result["linear_validity_exceeded"] = result["max_tip_deflection"] > limit
+    return result
 
 
 def _model(solution):
@@ -265,16 +272,8 @@ def sequence_many(solution, starts, arrival, location, mass, restitution, partic
                             spec, output_coefficients(solution), table,
                             np.ascontiguousarray(starts, dtype=np.int64), peak_rtol, window,
                             np.array([p in peaks for p in PEAKS]), out, per, times, final)
-    result = {
-        "beam_velocity": out[kernel.COL_BEAM_VELOCITY],
-        "particle_velocity": out[kernel.COL_PARTICLE_VELOCITY],
-        "impulse": out[kernel.COL_IMPULSE],
-        "energy": out[kernel.COL_ENERGY],
-        "max_tip_deflection": out[kernel.COL_MAX_TIP],
-        "time_of_max_tip": out[kernel.COL_TIME_TIP],
-        "max_root_moment": out[kernel.COL_MAX_ROOT],
-        "time_of_max_root": out[kernel.COL_TIME_ROOT],
-        "contact_duration": out[kernel.COL_CONTACT_DURATION],
+    result = _columns(out, peaks, linear_limit * solution.beam.length)
+    result.update({
         "contacts": out[sequence.COL_CONTACTS].astype(np.int64),
         "strikes": out[sequence.COL_STRIKES].astype(np.int64),
         "recontact_truncated": out[sequence.COL_TRUNCATED] > 0.0,
@@ -285,12 +284,9 @@ def sequence_many(solution, starts, arrival, location, mass, restitution, partic
             "contacts": per[sequence.STRIKE_CONTACTS].astype(np.int64),
         },
         "contact_times": times,
-    }
+    })
     if final_state:
         result["final_state"] = final
-    if "tip" in peaks:
-        result["linear_validity_exceeded"] = \
-            result["max_tip_deflection"] > linear_limit * solution.beam.length
     return result
 
 
@@ -511,18 +507,23 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
         mass=float(mass), restitution=float(restitution),
-        beam_velocity=float(r["beam_velocity"][0]),
-        particle_velocity=float(r["particle_velocity"][0]),
-        impulse=float(r["impulse"][0]), energy=float(r["energy"][0]),
-        max_tip_deflection=float(r["max_tip_deflection"][0]),
-        time_of_max=time + float(r["time_of_max_tip"][0]),
-        max_root_moment=float(r["max_root_moment"][0]),
-        time_of_max_root_moment=time + float(r["time_of_max_root"][0]),
+        **_scalars(r, time),
         eta0=r["modal"][0, 0].copy(), etadot0=r["modal"][0, 1].copy(),
         linear_limit=float(linear_limit), linear_validity_exceeded=exceeded, impact=impact,
-        contact_duration=float(r["contact_duration"][0]),
         phase=_phase(solution, impact, location, mass, restitution, particle_velocity, state,
                      r["impulse"][0], r["beam_velocity"][0], zeta), damping=zeta)
+
+
+def _scalars(r, time):
+    # The StrikeResult fields of a one-strike result r (times made absolute).
+    return {"beam_velocity": float(r["beam_velocity"][0]),
+            "particle_velocity": float(r["particle_velocity"][0]),
+            "impulse": float(r["impulse"][0]), "energy": float(r["energy"][0]),
+            "max_tip_deflection": float(r["max_tip_deflection"][0]),
+            "time_of_max": time + float(r["time_of_max_tip"][0]),
+            "max_root_moment": float(r["max_root_moment"][0]),
+            "time_of_max_root_moment": time + float(r["time_of_max_root"][0]),
+            "contact_duration": float(r["contact_duration"][0])}
 
 
 def _warn_validity(r, solution, linear_limit):
@@ -552,16 +553,9 @@ def _strike_sequence(solution, location, mass, restitution, time, window, partic
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
         mass=float(mass), restitution=float(restitution),
-        beam_velocity=float(r["beam_velocity"][0]),
-        particle_velocity=float(r["particle_velocity"][0]),
-        impulse=float(r["impulse"][0]), energy=float(r["energy"][0]),
-        max_tip_deflection=float(r["max_tip_deflection"][0]),
-        time_of_max=time + float(r["time_of_max_tip"][0]),
-        max_root_moment=float(r["max_root_moment"][0]),
-        time_of_max_root_moment=time + float(r["time_of_max_root"][0]),
+        **_scalars(r, time),
         eta0=nan, etadot0=nan.copy(), linear_limit=float(linear_limit),
         linear_validity_exceeded=exceeded, impact=ImpactModel.of(impact),
-        contact_duration=float(r["contact_duration"][0]),
         damping=validation.damping(damping, solution.n), contacts=int(r["contacts"][0]),
         contact_times=tuple(float(time + x) for x in times[np.isfinite(times)]),
         recontact_truncated=bool(r["recontact_truncated"][0]), sequence=rerun)
