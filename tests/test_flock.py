@@ -156,7 +156,7 @@ def test_fixed_count_without_recontact_and_no_table(tmp_path):
     ({"recontact": '"yes"'}, r"\[model\].recontact must be true or false"),
     ({"extra": "recontact_angle = 3.0"}, r"\[model\].recontact_angle must be in \(0, pi/2\]"),
     ({"extra": "max_contacts = 0"}, r"\[model\].max_contacts"),
-    ({"extra": 'impact = "pulse"', "recontact": "false"}, r"damping must be 0"),
+    ({"extra": 'impact = "pulse"'}, r"\[model\].recontact must be false with impact = 'pulse'"),
     ({"table": "1"}, r"\[outputs\].strike_table"),
 ])
 def test_bad_flock_scenes_are_refused(tmp_path, change, match, capsys):

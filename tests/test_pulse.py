@@ -25,7 +25,8 @@ def _force(shape, impulse, width):
                       if t <= width else 0.0)
 
 
-def _pulse_reference(sol, location, impulse, shape, width, window, q0=None, qdot0=None):
+def _pulse_reference(sol, location, impulse, shape, width, window, q0=None, qdot0=None,
+                     zeta=0.0):
     n = sol.n
     p = mode_shapes(n, np.array([location / sol.beam.length]))[0][:, 0] @ sol.vectors
     W = sol.frequencies
@@ -33,10 +34,11 @@ def _pulse_reference(sol, location, impulse, shape, width, window, q0=None, qdot
     eta0 = np.zeros(n) if q0 is None else sol.vectors.T @ sol.quad.M @ q0
     etad0 = np.zeros(n) if qdot0 is None else sol.vectors.T @ sol.quad.M @ qdot0
     opts = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-15, "dense_output": True}
-    ph1 = solve_ivp(lambda t, y: np.concatenate([y[n:], -W**2 * y[:n] - p * f(t)]),
+    D = 2.0 * zeta * W                     # modal damping: eta'' + 2 zeta W eta' + W^2 eta
+    ph1 = solve_ivp(lambda t, y: np.concatenate([y[n:], -W**2 * y[:n] - D * y[n:] - p * f(t)]),
                     (0.0, width), np.concatenate([eta0, etad0]), **opts)
-    ph2 = solve_ivp(lambda _, y: np.concatenate([y[n:], -W**2 * y[:n]]), (width, window),
-                    ph1.y[:, -1], **opts)
+    ph2 = solve_ivp(lambda _, y: np.concatenate([y[n:], -W**2 * y[:n] - D * y[n:]]),
+                    (width, window), ph1.y[:, -1], **opts)
     coef = np.vstack([sol.tip_coefficients, sol.root_moment_coefficients])
     maxima = []
     for row in coef:
@@ -52,9 +54,11 @@ def _pulse_reference(sol, location, impulse, shape, width, window, q0=None, qdot
 
 
 @pytest.mark.parametrize("shape", ["rect", "half-sine"])
-@pytest.mark.parametrize("direction,vm,moving", [("chordwise", 0.0, False),
-                                                 ("flapwise", -8.0, True)])
-def test_pulse_strike_against_solve_ivp(shape, direction, vm, moving):
+@pytest.mark.parametrize("direction,vm,moving,zeta", [("chordwise", 0.0, False, 0.0),
+                                                      ("flapwise", -8.0, True, 0.0),
+                                                      ("chordwise", 0.0, False, 0.05),
+                                                      ("flapwise", -8.0, True, 0.3)])
+def test_pulse_strike_against_solve_ivp(shape, direction, vm, moving, zeta):
     sol = rotating_solution(Beam(hub_radius=0.3), 8, 5.0, direction)
     n = sol.n
     q0 = qdot0 = state = None
@@ -66,7 +70,7 @@ def test_pulse_strike_against_solve_ivp(shape, direction, vm, moving):
     location, mass, e, width, window = 4.1, 0.2, 0.1, 4e-3, 1.2
     r = strike(sol, location, mass, e, time=0.0, window=window, particle_velocity=vm,
                state=state, impact=ImpactModel("pulse", pulse_shape=shape, pulse_duration=width),
-               peak_rtol=1e-10)
+               peak_rtol=1e-10, damping=zeta)
     approach = (5.0 * (0.3 + location) if direction == "chordwise" else 0.0)
     if moving:
         approach += mode_shapes(n, np.array([location / 5.0]))[0][:, 0] @ qdot0
@@ -74,7 +78,7 @@ def test_pulse_strike_against_solve_ivp(shape, direction, vm, moving):
     # The impulse is prescribed: m (1 + e) (v_b - v_m).
     assert r.impulse == pytest.approx(mass * (1 + e) * (approach - vm), rel=1e-14)
     assert r.contact_duration == width
-    ref = _pulse_reference(sol, location, r.impulse, shape, width, window, q0, qdot0)
+    ref = _pulse_reference(sol, location, r.impulse, shape, width, window, q0, qdot0, zeta)
     # DOP853 at rtol 1e-12 and the bounded optimiser on its dense output: 1e-8.
     assert r.energy == pytest.approx(ref["energy"], rel=1e-9)
     assert r.max_tip_deflection == pytest.approx(ref["maxima"][0], rel=1e-8)
@@ -84,14 +88,15 @@ def test_pulse_strike_against_solve_ivp(shape, direction, vm, moving):
                                rtol=0, atol=1e-8 * ref["maxima"][1])
 
 
-def test_half_sine_at_exact_resonance_has_no_cancellation():
-    # T = pi / Omega_3: the forced mode is at resonance, where the textbook form
-    # [sin wt - (w/Omega) sin Omega t] / (Omega^2 - w^2) is 0/0.
+@pytest.mark.parametrize("zeta", [0.0, 1e-6, 0.02])
+def test_half_sine_at_exact_resonance_has_no_cancellation(zeta):
+    # T = pi / omega_3 (damped frequency): the forced mode is at resonance, where the
+    # textbook form [sin wt - (w/Omega) sin Omega t] / (Omega^2 - w^2) is 0/0.
     sol = rotating_solution(PAPER_BEAM, 5, 5.0)
-    width = math.pi / sol.frequencies[2]
+    width = math.pi / (sol.frequencies[2] * math.sqrt(1 - zeta**2))
     model = ImpactModel("pulse", pulse_shape="half-sine", pulse_duration=width)
-    r = strike(sol, 5.0, 0.1, 0.0, time=0.0, window=0.5, impact=model)
-    ref = _pulse_reference(sol, 5.0, r.impulse, "half-sine", width, 0.5)
+    r = strike(sol, 5.0, 0.1, 0.0, time=0.0, window=0.5, impact=model, damping=zeta)
+    ref = _pulse_reference(sol, 5.0, r.impulse, "half-sine", width, 0.5, zeta=zeta)
     assert r.energy == pytest.approx(ref["energy"], rel=1e-9)
     assert r.max_root_moment == pytest.approx(ref["maxima"][1], rel=1e-8)
 

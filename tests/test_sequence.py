@@ -20,7 +20,7 @@ from ivp_sequence import simulate
 
 @pytest.mark.parametrize("impact,damping", [("restitution", 0.0), ("restitution", 0.03),
                                             ("contact", 0.0), ("contact", 0.03),
-                                            ("pulse", 0.0)])
+                                            ("pulse", 0.0), ("pulse", 0.03)])
 def test_one_strike_without_recontact_is_the_single_strike_kernel(paper_solution, impact,
                                                                   damping):
     # The paper's single impact is unchanged when re-contact is off.

@@ -89,7 +89,7 @@ def build_parser():
                         "(0, 1] (default 0.1)")
     p.add_argument("--damping", type=float, nargs="+", default=[0.0], metavar="ZETA",
                    help="modal damping ratio of every mode, or one per mode, in [0, 0.99] "
-                        "(default 0, as the paper; not with --impact pulse)")
+                        "(default 0, as the paper)")
     p.add_argument("--recontact", action="store_true",
                    help="follow the particle after the impact: re-contacts, and sticking "
                         "for small e (not with --impact pulse); JSON adds contacts and "

@@ -63,6 +63,7 @@ from numba import prange
 
 from ._jit import inline_kernel, kernel, parallel_kernel
 from .contact import contact_phase
+from .free import advance, amplitudes, phasor as _phasor
 from .impact import contact_damping, restitution_impulse
 from .pulse import pulse_phase, pulse_width
 from .validation import IMPACT_MODELS
@@ -111,17 +112,6 @@ N_COLUMNS = 9
 IMPACT_RESTITUTION = IMPACT_MODELS.index("restitution")
 IMPACT_CONTACT = IMPACT_MODELS.index("contact")
 IMPACT_PULSE = IMPACT_MODELS.index("pulse")
-
-
-@inline_kernel
-def _phasor(spec, k, t):
-    # exp(s_k t) = exp(-sigma_k t) (cos, sin)(omega_k t): mode k's phasor at time t (no
-    # exponential for an undamped mode).
-    x = spec[2, k] * t
-    if spec[1, k] == 0.0:
-        return math.cos(x), math.sin(x)
-    g = math.exp(-spec[1, k] * t)
-    return g * math.cos(x), g * math.sin(x)
 
 
 @inline_kernel
@@ -777,34 +767,6 @@ def _times(matrix, vector, out):
 
 
 @kernel
-def advance(spec, eta, etadot, tau, eta_out, etadot_out):
-    """Free response of every mode from (eta, eta') over tau [s] (any sign) into the outputs.
-
-    eta(tau) = exp(-sigma tau) (eta cos omega tau + (eta' + sigma eta) / omega sin omega tau).
-    """
-    if tau == 0.0:
-        eta_out[:] = eta
-        etadot_out[:] = etadot
-        return
-    for k in range(spec.shape[1]):
-        c, sn = _phasor(spec, k, tau)
-        sg = spec[1, k]
-        w = spec[2, k]
-        b = (etadot[k] + sg * eta[k]) / w
-        e0 = eta[k]
-        eta_out[k] = e0 * c + b * sn
-        etadot_out[k] = etadot[k] * c - (w * e0 + sg * b) * sn
-
-
-@kernel
-def amplitudes(spec, c, eta, etadot, a, b):
-    """Amplitudes (a, b) of the output c . eta of the free response from (eta, eta')."""
-    for k in range(spec.shape[1]):
-        a[k] = c[k] * eta[k]
-        b[k] = c[k] * (etadot[k] + spec[1, k] * eta[k]) / spec[2, k]
-
-
-@kernel
 def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap, eta, etadot,
                  coef, horizon, after, maxima):
     """One impact of a particle on the beam in its current state, by the chosen model.
@@ -871,7 +833,7 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
     if code == IMPACT_PULSE:
         impulse = mass * (1.0 + restitution) * relative
         width = pulse_width(impact[3], mass, impact[4], impact[5], relative)
-        end = pulse_phase(spec[0], p, int(impact[2]), width, impulse, eta, etadot, coef,
+        end = pulse_phase(spec, p, int(impact[2]), width, impulse, eta, etadot, coef,
                           horizon, after, maxima)
         return end, (1.0 + restitution) * relative, impulse, 0.0
     impulse, dv = restitution_impulse(relative, 0.0, mass, restitution, inverse_mass)

@@ -12,14 +12,19 @@ is prescribed:
 
 with the total impulse J = m (1 + e) v of the projectile's momentum change against a rigid
 target (v = v_b - v_m, the approach speed; e = 0 for a bird that does not rebound). Each
-rotating mode obeys eta'' + Omega^2 eta = -p F(t) (p = V^T phi(a)), solved by Duhamel's
-integral in closed form (written without cancellation near Omega = pi / T):
+rotating mode obeys eta'' + 2 sigma eta' + Omega^2 eta = -p F(t) (p = V^T phi(a), sigma the
+modal damping, 0 in the paper), solved by Duhamel's integral in closed form. With
+s = -sigma + i omega (omega the damped frequency), the impulse response is Im(exp(s t)) /
+omega, and with E(z) = (exp(z) - 1) / z (a series near 0, so nothing cancels):
 
-    rect:       eta_F = -p (J / T) 2 sin^2(Omega t / 2) / Omega^2
-    half-sine:  eta_F = -p F0 [sin(Omega t) / Omega - t cos(s t) sinc(d t / 2)] / (Omega + w)
-                 with w = pi / T, s = (Omega + w) / 2, d = Omega - w, F0 = pi J / (2 T)
+    rect:       eta_F = -p F0 Im(t E(s t)) / omega,                      F0 = J / T
+    half-sine:  eta_F = -p F0 Im(I) / omega,                             F0 = pi J / (2 T)
+                I = t exp(s t) [E((i w - s) t) - E((-i w - s) t)] / (2 i),   w = pi / T
 
-added to the free response of the pre-impact state. After T the beam vibrates freely.
+(the integral of exp(s (t - tau)) sin(w tau) over [0, t]); at resonance, w = omega and
+sigma = 0, E's argument vanishes and the series holds. The velocities are F0 Im(exp(s t)) /
+omega and F0 Im(s I) / omega. This is added to the free response of the pre-impact state.
+After T the beam vibrates freely.
 The projectile's length, unless a duration is given, is that of the usual substitute bird:
 a cylinder of length twice its diameter and density 950 kg/m^3 (gelatine with 10 %
 porosity, as reviewed by Heimbs 2011), l = 2 (2 m / (pi rho_b))^(1/3).
@@ -32,7 +37,10 @@ around the best sample (the free phase after it has the certified search of
 
 import math
 
+import numpy as np
+
 from ._jit import kernel
+from .free import free_mode
 from .validation import PULSE_SHAPES
 
 #: Kernel code of the rectangular pulse (the other code is the half-sine).
@@ -71,48 +79,48 @@ def _peak_force(shape, impulse, width):
 
 
 @kernel
-def _sinc(x):
-    if abs(x) < 1e-4:
-        return 1.0 - x * x / 6.0
-    return math.sin(x) / x
+def _expm1_over(z):
+    # E(z) = (exp(z) - 1) / z for complex z: Taylor series below |z| = 1e-2 (truncation
+    # |z|^7 / 40320 < 3e-18), the quotient above (relative error ~ eps / |z| < 3e-14).
+    if abs(z) < 1e-2:
+        return 1.0 + z * (0.5 + z * (1.0 / 6.0 + z * (1.0 / 24.0 + z * (1.0 / 120.0 + z * (
+            1.0 / 720.0 + z / 5040.0)))))
+    return (np.exp(z) - 1.0) / z
 
 
 @kernel
-def _mode_response(shape, omega_k, width, force, t):
+def _mode_response(shape, sigma, omega, width, force, t):
     # Forced displacement and velocity per unit -p of one mode at time t in [0, T].
+    s = complex(-sigma, omega)
+    est = np.exp(s * t)
     if shape == _RECT:
-        h = math.sin(0.5 * omega_k * t)
-        return force * 2.0 * h * h / (omega_k * omega_k), force * math.sin(omega_k * t) / omega_k
+        return force * (t * _expm1_over(s * t)).imag / omega, force * est.imag / omega
     w = math.pi / width
-    s = 0.5 * (omega_k + w)
-    d = omega_k - w
-    sc = _sinc(0.5 * d * t)
-    disp = (math.sin(omega_k * t) / omega_k - t * math.cos(s * t) * sc) / (omega_k + w)
-    vel = w * t * math.sin(s * t) * sc / (omega_k + w)
-    return force * disp, force * vel
+    integral = t * est * (_expm1_over(complex(sigma, w - omega) * t)
+                          - _expm1_over(complex(sigma, -w - omega) * t)) / 2j
+    return force * integral.imag / omega, force * (s * integral).imag / omega
 
 
 @kernel
-def _output(freq, p, eta0, etadot0, shape, width, force, coef, t):
+def _output(spec, p, eta0, etadot0, shape, width, force, coef, t):
     # A linear output (coef . eta) at time t within the pulse.
     y = 0.0
-    for k in range(freq.shape[0]):
-        x = freq[k] * t
-        free = eta0[k] * math.cos(x) + etadot0[k] / freq[k] * math.sin(x)
-        forced, _ = _mode_response(shape, freq[k], width, force, t)
+    for k in range(spec.shape[1]):
+        free, _ = free_mode(spec, k, eta0[k], etadot0[k], t)
+        forced, _ = _mode_response(shape, spec[1, k], spec[2, k], width, force, t)
         y += coef[k] * (free - p[k] * forced)
     return y
 
 
 @kernel
-def pulse_phase(freq, p, shape, width, impulse, eta0, etadot0, coef, horizon, state_out,
+def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, state_out,
                 maxima):
     """The pulse phase of one strike: the state at its end and the output maxima.
 
     Parameters
     ----------
-    freq : ndarray, shape (n,)
-        Rotating natural frequencies [rad/s].
+    spec : ndarray, shape (3, n)
+        Modal spectrum (:func:`bladestrike.kernel.spectrum`).
     p : ndarray, shape (n,)
         Modal values at the impact point, V^T phi(a).
     shape : int
@@ -137,16 +145,15 @@ def pulse_phase(freq, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
     float
         The end of the phase, min(T, horizon) [s].
     """
-    n = freq.shape[0]
+    n = spec.shape[1]
     force = _peak_force(shape, impulse, width)
     end = min(width, horizon)
     for k in range(n):
-        x = freq[k] * end
-        disp, vel = _mode_response(shape, freq[k], width, force, end)
-        state_out[0, k] = eta0[k] * math.cos(x) + etadot0[k] / freq[k] * math.sin(x) - p[k] * disp
-        state_out[1, k] = -eta0[k] * freq[k] * math.sin(x) + etadot0[k] * math.cos(x) \
-            - p[k] * vel
-    fastest = max(freq.max(), math.pi / width)
+        disp, vel = _mode_response(shape, spec[1, k], spec[2, k], width, force, end)
+        free, free_vel = free_mode(spec, k, eta0[k], etadot0[k], end)
+        state_out[0, k] = free - p[k] * disp
+        state_out[1, k] = free_vel - p[k] * vel
+    fastest = max(spec[0].max(), math.pi / width)
     steps = max(4, int(math.ceil(end * fastest * SAMPLES_PER_PERIOD / (2.0 * math.pi))))
     h = end / steps
     golden = 0.5 * (math.sqrt(5.0) - 1.0)
@@ -155,7 +162,7 @@ def pulse_phase(freq, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
         best = -1.0
         tbest = 0.0
         for j in range(steps + 1):
-            v = abs(_output(freq, p, eta0, etadot0, shape, width, force, c, j * h))
+            v = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, j * h))
             if v > best:
                 best = v
                 tbest = j * h
@@ -163,19 +170,19 @@ def pulse_phase(freq, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
         hi = min(end, tbest + h)
         x1 = hi - golden * (hi - lo)
         x2 = lo + golden * (hi - lo)
-        f1 = abs(_output(freq, p, eta0, etadot0, shape, width, force, c, x1))
-        f2 = abs(_output(freq, p, eta0, etadot0, shape, width, force, c, x2))
+        f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, x1))
+        f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, x2))
         for _ in range(GOLDEN_STEPS):
             if f1 > f2:
                 hi = x2
                 x2, f2 = x1, f1
                 x1 = hi - golden * (hi - lo)
-                f1 = abs(_output(freq, p, eta0, etadot0, shape, width, force, c, x1))
+                f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, x1))
             else:
                 lo = x1
                 x1, f1 = x2, f2
                 x2 = lo + golden * (hi - lo)
-                f2 = abs(_output(freq, p, eta0, etadot0, shape, width, force, c, x2))
+                f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, x2))
         for x, f in ((x1, f1), (x2, f2)):
             if f > best:
                 best = f
@@ -186,10 +193,10 @@ def pulse_phase(freq, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
 
 
 @kernel
-def pulse_series(freq, p, shape, width, impulse, eta0, etadot0, coef, tau, out):
+def pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, tau, out):
     """Linear outputs during a pulse at times ``tau`` (within [0, T]); out (P, T) written."""
     force = _peak_force(shape, impulse, width)
     for o in range(coef.shape[0]):
         for t in range(tau.shape[0]):
-            out[o, t] = _output(freq, p, eta0, etadot0, shape, width, force, coef[o], tau[t])
+            out[o, t] = _output(spec, p, eta0, etadot0, shape, width, force, coef[o], tau[t])
 

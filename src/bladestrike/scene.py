@@ -150,9 +150,6 @@ def parse_scene(text):
         impact = ImpactModel(**{_IMPACT_KEYS[k]: v for k, v in model.items()
                                 if k in _IMPACT_KEYS})
         damping = validation.damping(model.get("damping", 0.0), modes)
-        if impact.kind == "pulse" and damping.any():
-            raise ValueError("damping must be 0 with impact = 'pulse' (its Duhamel closed "
-                             "form is undamped)")
         follow = model.get("recontact", False)
         if not isinstance(follow, bool):
             raise ValueError(f"recontact must be true or false, got {follow!r}")

@@ -49,8 +49,9 @@ from .contact import sticking_phase
 from .impact import contact_damping, restitution_impulse
 from .kernel import (COL_BEAM_VELOCITY, COL_CONTACT_DURATION, COL_ENERGY, COL_IMPULSE,
                      COL_MAX_TIP, COL_PARTICLE_VELOCITY, IMPACT_RESTITUTION, N_COLUMNS,
-                     STRIKES_PER_BLOCK, _transpose_times, _workspace, advance, impact_phase,
+                     STRIKES_PER_BLOCK, _transpose_times, _workspace, impact_phase,
                      peak_tables, segment_peak, table_buffers, window_peak)
+from .free import advance
 from .modes import eval_phi_at
 from .roots import FOUND, GAVE_UP, envelope, first_root, stack_buffer
 

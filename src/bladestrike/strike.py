@@ -86,7 +86,7 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         m (1 + e) v.
     damping : float or array_like, shape (n,)
         Modal damping ratio zeta of every rotating mode, or one per mode, in [0, 0.99]
-        (default 0, the paper's undamped beam). Not available with the pulse model.
+        (default 0, the paper's undamped beam).
 
     Returns
     -------
@@ -154,7 +154,7 @@ def _validate(solution, location, mass, restitution, particle_velocity, window, 
     window = validation.positive("window", window, "s")
     peak_rtol = validation.peak_rtol(peak_rtol)
     linear_limit = validation.linear_limit(linear_limit)
-    spec = solution_spectrum(solution, damping, impact)
+    spec = solution_spectrum(solution, damping)
     for p in peaks:
         validation.choice("peaks", p, PEAKS)
     return strikes, window, peak_rtol, linear_limit, spec
@@ -296,17 +296,10 @@ def output_coefficients(solution):
                                            solution.root_moment_coefficients]))
 
 
-def solution_spectrum(solution, damping=0.0, impact=None):
-    """Kernel modal spectrum (:func:`bladestrike.kernel.spectrum`) of a rotating solution.
-
-    ``damping`` is validated (one ratio or one per mode, in [0, 0.99]); the pulse model
-    (``impact``) has no damped closed form and refuses damping > 0.
-    """
-    zeta = validation.damping(damping, solution.n)
-    if impact is not None and ImpactModel.of(impact).kind == "pulse" and zeta.any():
-        raise ValueError("damping must be 0 with impact = 'pulse' (its Duhamel closed form is "
-                         "undamped); use impact = 'restitution' or 'contact' for a damped beam")
-    return kernel.spectrum(solution.frequencies, zeta)
+def solution_spectrum(solution, damping=0.0):
+    """Kernel modal spectrum (:func:`bladestrike.kernel.spectrum`) of a rotating solution;
+    ``damping`` is validated (one ratio or one per mode, in [0, 0.99])."""
+    return kernel.spectrum(solution.frequencies, validation.damping(damping, solution.n))
 
 
 def response_series(solution, modal, coef, tau, damping=0.0):
@@ -585,4 +578,5 @@ def _phase(solution, impact, location, mass, restitution, particle_velocity, sta
                               eta[1], 0.0, float(particle_velocity) - rigid, True)
     width = pulse_width(duration, float(mass), density, aspect,
                         beam_velocity - float(particle_velocity))
-    return pulse_series, (freq, p, int(shape), width, float(impulse), eta[0], eta[1])
+    return pulse_series, (kernel.spectrum(freq, zeta), p, int(shape), width, float(impulse),
+                          eta[0], eta[1])
