@@ -157,3 +157,24 @@ def test_unreachable_scheduler_is_refused_before_anything_is_written(tmp_path, m
     with pytest.raises(ValueError, match=r"--scheduler tcp://127.0.0.1:9: cannot reach"):
         run_campaign(scene, tmp_path / "x", scheduler="tcp://127.0.0.1:9")
     assert not (tmp_path / "x").exists()
+
+
+def test_flock_campaign_with_strike_table_on_the_cluster(tmp_path, cluster):
+    # Sequence rows (re-contact, Poisson flocks) and the per-strike table are the same files
+    # on the cluster as here.
+    from bladestrike.campaign import read_strikes
+
+    text = SCENE.format(window=0.3, count=1500).replace(
+        "[model]\nmodes = 5", "[model]\nmodes = 5\nrecontact = true\ndamping = 0.01").replace(
+        "[outputs]", '[flock]\ncount = { dist = "poisson", mean = 2.0 }\n'
+        'arrival = { dist = "uniform", low = 0.0, high = 0.1 }\n[outputs]\nstrike_table = true')
+    scene = parse_scene(text)
+    assert scene.flock is not None and scene.strike_table and scene.recontact is not None
+    run_campaign(scene, tmp_path / "here", chunk_size=400)
+    run_campaign(scene, tmp_path / "dask", chunk_size=400, scheduler=cluster.scheduler_address)
+    assert _same_files(tmp_path / "here", tmp_path / "dask")
+    strikes = sorted(n for n in os.listdir(tmp_path / "here") if n.startswith("_strikes-"))
+    assert len(strikes) == 4
+    assert all(filecmp.cmp(tmp_path / "here" / n, tmp_path / "dask" / n, shallow=False)
+               for n in strikes)
+    assert read_strikes(tmp_path / "dask").equals(read_strikes(tmp_path / "here"))
