@@ -97,11 +97,13 @@ def _sequence_rows(scene, seed, start, stop, p, cols, out):
                    "restitution": p["restitution"]}
     else:
         starts, strikes = draw_flock(scene.flock, scene.distributions, seed, start, stop)
-        counts = np.diff(starts)
-        first = np.minimum(starts[:-1], max(starts[-1] - 1, 0))
-        for k in ("location", "mass", "restitution"):
-            cols[k] = np.where(counts > 0, strikes[k][first] if starts[-1] else np.nan, np.nan)
     counts = np.diff(starts)
+    if scene.flock is not None:
+        # A row's location, mass and restitution are its first strike's (NaN without one).
+        struck = counts > 0
+        for k in ("location", "mass", "restitution"):
+            cols[k] = np.full(n, np.nan)
+            cols[k][struck] = strikes[k][starts[:-1][struck]]
     owner = np.repeat(np.arange(n), counts)
     per = {k: np.empty(starts[-1]) for k in ("beam_velocity", "impulse", "particle_velocity")}
     per["contacts"] = np.empty(starts[-1], dtype=np.int64)

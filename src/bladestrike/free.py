@@ -53,3 +53,21 @@ def amplitudes(spec, c, eta, etadot, a, b):
     for k in range(spec.shape[1]):
         a[k] = c[k] * eta[k]
         b[k] = c[k] * (etadot[k] + spec[1, k] * eta[k]) / spec[2, k]
+
+
+@kernel
+def dot(p, x):
+    """p . x with an explicit loop (a point's deflection or velocity p . eta)."""
+    total = 0.0
+    for k in range(p.shape[0]):
+        total += p[k] * x[k]
+    return total
+
+
+@kernel
+def vibration_energy(spec, eta, etadot):
+    """1/2 sum_k (eta'_k^2 + Omega_k^2 eta_k^2) [J] of the modal state."""
+    energy = 0.0
+    for k in range(spec.shape[1]):
+        energy += 0.5 * (etadot[k] ** 2 + (spec[0, k] * eta[k]) ** 2)
+    return energy

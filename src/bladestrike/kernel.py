@@ -63,7 +63,7 @@ from numba import prange
 
 from ._jit import inline_kernel, kernel, parallel_kernel
 from .contact import contact_phase
-from .free import advance, amplitudes, phasor as _phasor
+from .free import advance, amplitudes, dot, phasor as _phasor, vibration_energy
 from .impact import contact_damping, restitution_impulse
 from .pulse import pulse_phase, pulse_width
 from .validation import IMPACT_MODELS
@@ -805,10 +805,9 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
         Impact phase [s] (0 for the rigid impact, or when the point does not approach).
     dv : float
         Change of the particle's velocity [m/s].
-    dy : float
-        Change over the phase of the particle's displacement relative to the rigid motion,
-        minus that of the point (0 but for the contact model, whose dashpot ends the
-        contact at a penetration).
+    gap : float
+        The gap y - p . eta at the end of the phase [m] (0 but for the contact model, whose
+        dashpot can end the contact at a penetration, a negative gap).
     impulse : float
         Impulse on the particle [N s].
     """
@@ -826,10 +825,7 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
         end, ydot_end, y_end = contact_phase(
             spec, p, mass, impact[1], contact_damping(restitution, impact[1], mass), eta,
             etadot, overlap, ydot, coef, horizon, after, maxima)
-        u_end = 0.0
-        for k in range(n):
-            u_end += p[k] * after[0, k]
-        return end, ydot_end - ydot, mass * (ydot_end - ydot), y_end - u_end
+        return end, ydot_end - ydot, mass * (ydot_end - ydot), y_end - dot(p, after[0])
     if code == IMPACT_PULSE:
         impulse = mass * (1.0 + restitution) * relative
         width = pulse_width(impact[3], mass, impact[4], impact[5], relative)
@@ -965,9 +961,7 @@ def strike_batch(model, impact, vectors, mass_matrix, table, spec, coef, strikes
                 strikes[3, i] - v_rigid, 0.0, eta0, etadot0, coef, duration, after, phase_max)
             # The free response from t_end, extended back to the start of the impact.
             advance(spec, after[0], after[1], -t_end, eta0, etadot0)
-            energy = 0.0
-            for k in range(n):
-                energy += 0.5 * (after[1, k] ** 2 + (spec[0, k] * after[0, k]) ** 2)
+            energy = vibration_energy(spec, after[0], after[1])
             out[COL_BEAM_VELOCITY, i] = approach
             out[COL_PARTICLE_VELOCITY, i] = strikes[3, i] + dv
             out[COL_IMPULSE, i] = impulse

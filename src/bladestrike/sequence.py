@@ -51,7 +51,7 @@ from .kernel import (COL_BEAM_VELOCITY, COL_CONTACT_DURATION, COL_ENERGY, COL_IM
                      COL_MAX_TIP, COL_PARTICLE_VELOCITY, IMPACT_RESTITUTION, N_COLUMNS,
                      STRIKES_PER_BLOCK, _transpose_times, _workspace, impact_phase,
                      peak_tables, segment_peak, table_buffers, window_peak)
-from .free import advance
+from .free import advance, amplitudes, dot, vibration_energy
 from .modes import eval_phi_at
 from .roots import FOUND, GAVE_UP, envelope, first_root, stack_buffer
 
@@ -80,21 +80,12 @@ def _separated(amps, rates, y, v):
 
 
 @kernel
-def _deflection(spec, p, eta, etadot, amps, rates):
+def _deflection(spec, p, eta, etadot, a, b, amps):
     # The point's deflection u(s) = p . eta(s) of the free response from (eta, eta') as
-    # Re sum_k amps_k exp(rates_k s).
+    # Re sum_k amps_k exp(rates_k s), rates_k = -sigma_k + i omega_k (a, b: work buffers).
+    amplitudes(spec, p, eta, etadot, a, b)
     for k in range(spec.shape[1]):
-        b = p[k] * (etadot[k] + spec[1, k] * eta[k]) / spec[2, k]
-        amps[k] = complex(p[k] * eta[k], -b)
-        rates[k] = complex(-spec[1, k], spec[2, k])
-
-
-@kernel
-def _point(p, eta):
-    u = 0.0
-    for k in range(p.shape[0]):
-        u += p[k] * eta[k]
-    return u
+        amps[k] = complex(a[k], -b[k])
 
 
 @parallel_kernel
@@ -174,6 +165,8 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         amps2 = np.empty(n, dtype=np.complex128)
         amps3 = np.empty(n, dtype=np.complex128)
         rates = np.empty(n, dtype=np.complex128)
+        for k in range(n):
+            rates[k] = complex(-spec[1, k], spec[2, k])
         after = np.empty((2, n))
         back = np.empty((2, n))
         phase_max = np.zeros((2, 2))
@@ -185,6 +178,7 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         first = np.zeros(max(most, 1))
         active = np.zeros(max(most, 1), dtype=np.bool_)
         overlapping = np.zeros(max(most, 1), dtype=np.bool_)
+        ck = np.zeros(max(most, 1))          # contact dashpot over spring, c / k_c [s]
         best = np.zeros((2, 2))
         for r in range(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK)):
             active[:] = False
@@ -211,7 +205,7 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                 if nxt < j1:
                     horizon = min(duration, max(t, strikes[0, nxt]))
                 # The earliest re-contact before the next arrival (or the opening of a gap
-            # left closed by the contact dashpot).
+                # left closed by the contact dashpot).
                 t_event = horizon
                 who = -1
                 opening = False
@@ -221,20 +215,18 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                     end = min(horizon, limit[q])
                     if end <= t:
                         continue
-                    _deflection(spec, pvec[q], eta, etadot, amps, rates)
+                    _deflection(spec, pvec[q], eta, etadot, a, b, amps)
                     opens = False
                     if overlapping[q]:
                         # The dashpot ended the contact with the spring still compressed:
                         # the contact resumes when the free-flight force k d + c d' turns
                         # compressive again (a zero of g + (c / k) g'), unless the
                         # penetration d = -g vanishes first (the gap opens).
-                        ck = contact_damping(strikes[3, j0 + q], impact[1],
-                                             strikes[2, j0 + q]) / impact[1]
                         for k in range(n):
-                            amps2[k] = amps[k] * (1.0 + ck * rates[k])
+                            amps2[k] = amps[k] * (1.0 + ck[q] * rates[k])
                             amps3[k] = -amps[k]
-                        status, s = first_root(amps2, rates, y[q] + ck * v[q], v[q], end - t,
-                                               stack)
+                        status, s = first_root(amps2, rates, y[q] + ck[q] * v[q], v[q],
+                                               end - t, stack)
                         status2, s2 = first_root(amps3, rates, -y[q], -v[q], end - t, stack)
                         if status2 == FOUND and (status != FOUND or s2 < s):
                             status, s, opens = FOUND, s2, True
@@ -274,7 +266,7 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                 for q in range(j1 - j0):
                     if active[q] and limit[q] <= t and q != who:
                         active[q] = False
-                        _deflection(spec, pvec[q], eta, etadot, amps, rates)
+                        _deflection(spec, pvec[q], eta, etadot, a, b, amps)
                         if not _separated(amps, rates, y[q], v[q]):
                             truncated = True
                 if t >= duration:
@@ -290,11 +282,11 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                     inv_mass[q] = 0.0
                     for k in range(n):
                         inv_mass[q] += pvec[q, k] * pvec[q, k]
-                    y[q] = _point(pvec[q], eta)
+                    y[q] = dot(pvec[q], eta)
                     v[q] = strikes[4, nxt] - rigid * omega * (hub + location)
                     first[q] = -1.0
                     limit[q] = math.inf if omega == 0.0 else t + angle / omega
-                    per_strike[STRIKE_BEAM_VELOCITY, nxt] = _point(pvec[q], etadot) - v[q] \
+                    per_strike[STRIKE_BEAM_VELOCITY, nxt] = dot(pvec[q], etadot) - v[q] \
                         + strikes[4, nxt]
                     per_strike[STRIKE_IMPULSE, nxt] = 0.0
                     per_strike[STRIKE_CONTACTS, nxt] = 0.0
@@ -305,8 +297,8 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                 if who >= 0 and opening:
                     overlapping[q] = False      # the gap opens: a first touch comes next
                     continue
-                relative = _point(p, etadot) - v[q]
-                overlap = _point(p, eta) - y[q] if overlapping[q] else 0.0
+                relative = dot(p, etadot) - v[q]
+                overlap = dot(p, eta) - y[q] if overlapping[q] else 0.0
                 if not (relative > 0.0 or overlap > 0.0):
                     # No approach (an arrival behind a receding point, or a graze): the
                     # particle flies on and may be caught later.
@@ -347,6 +339,8 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                                                            after, phase_max)
                     v[q] += dv
                     overlapping[q] = gap < 0.0
+                    if overlapping[q]:
+                        ck[q] = contact_damping(e, impact[1], mass) / impact[1]
                 if recorded < times.shape[1]:
                     times[r, recorded] = t
                     recorded += 1
@@ -362,18 +356,15 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                     y[qq] += v[qq] * phase
                 eta[:] = after[0]
                 etadot[:] = after[1]
-                y[q] = _point(p, eta) + gap
+                y[q] = dot(p, eta) + gap
                 t += phase
                 contact_time += phase
-                energy = 0.0
-                for k in range(n):
-                    energy += 0.5 * (etadot[k] ** 2 + (spec[0, k] * eta[k]) ** 2)
+                energy = vibration_energy(spec, eta, etadot)
                 per_strike[STRIKE_PARTICLE_VELOCITY, i] = \
                     v[q] + rigid * omega * (hub + strikes[1, i])
-            first_strike = j0 if j1 > j0 else -1
             out[COL_BEAM_VELOCITY, r] = np.nan
             out[COL_PARTICLE_VELOCITY, r] = np.nan
-            if first_strike >= 0:
+            if j1 > j0:
                 out[COL_BEAM_VELOCITY, r] = per_strike[STRIKE_BEAM_VELOCITY, j0]
                 out[COL_PARTICLE_VELOCITY, r] = per_strike[STRIKE_PARTICLE_VELOCITY, j0]
             out[COL_IMPULSE, r] = impulse_total
