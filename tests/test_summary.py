@@ -13,12 +13,13 @@ from scipy import optimize, stats
 from bladestrike.campaign import run_campaign
 from bladestrike.cli import main
 from bladestrike.scene import parse_scene
-from bladestrike.summary import Z95, summarize, wilson_interval
+from bladestrike.summary import summarize, wilson_interval
 
 OUTPUTS = ["impulse", "max_tip_deflection", "time_of_max"]
 N = 6000
 QUANTILE_KEYS = {"q1": 0.01, "q5": 0.05, "q50": 0.5, "q95": 0.95, "q99": 0.99, "q99.9": 0.999}
 UNITS = {"impulse": "N s", "max_tip_deflection": "m", "time_of_max": "s"}
+Z95 = stats.norm.ppf(0.975)
 THRESHOLD_KEYS = {"column", "value", "exceedances", "probability", "std_error", "ci95_low",
                   "ci95_high"}
 
@@ -117,8 +118,19 @@ def test_exceedance_is_strict_and_nondegenerate_at_zero(campaign):
 
 # ---------------------------------------------------------------- Wilson interval
 
-def test_z95_is_the_normal_quantile():
-    assert Z95 == pytest.approx(stats.norm.ppf(0.975), rel=1e-15)
+@pytest.mark.parametrize("k,n", [(0, 1), (1, 1), (3, 10), (50, 1000), (999, 1000),
+                                 (0, 10**7), (123456, 1000000)])
+def test_wilson_is_the_score_interval_closed_form(k, n):
+    # (p + z^2 / 2n +- z sqrt(p (1 - p) / n + z^2 / 4n^2)) / (1 + z^2 / n): no continuity
+    # correction (scipy's "wilson", not "wilsoncc").
+    p, z = k / n, Z95
+    den = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    lo, hi = wilson_interval(k, n)
+    assert lo == pytest.approx(max(0.0, centre - half), abs=1e-12)
+    assert hi == pytest.approx(min(1.0, centre + half), abs=1e-12)
+    assert type(lo) is float and type(hi) is float
 
 
 @pytest.mark.parametrize("k,n", [(3, 10), (1, 2), (50, 1000), (999, 1000), (7, 20000),

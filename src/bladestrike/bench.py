@@ -43,10 +43,11 @@ from .impact import CONTACT_MIN_RESTITUTION
 from .impact_model import ImpactModel
 from .modes import mode_shapes
 from .rotating import rotating_solution
+from .shipped import shipped_scene
 from .strike import strike_many
 
-#: The standard benchmark scene in a source checkout.
-BENCH_SCENE = Path(__file__).resolve().parents[2] / "campaigns" / "bench.toml"
+#: The standard benchmark scene, shipped with the package (campaigns/bench.toml in a checkout).
+BENCH_SCENE = shipped_scene("bench.toml")
 TOLERANCES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
 MODE_COUNTS = (1, 2, 3, 5, 7, 10, 20, 40)
 NUMPY_SAMPLES = (4, 12, 48)

@@ -27,6 +27,7 @@ from .atomic import atomic_path
 from .beam import Beam
 from .outputs import COLUMNS
 from .rotating import rotating_solution
+from .shipped import shipped_scene
 from .strike import DEFAULT_TIME, DEFAULT_WINDOW, strike
 
 KINDS = ("history", "spectrum", "shapes", "sweep")
@@ -39,8 +40,8 @@ _PLOT_KEYS = {"history": ("t_end", "samples"), "shapes": ("shape_times", "sample
 _LABELS = {"omega": ("hub speed", "rad/s"), "location": ("impact location a", "m"),
            "mass": ("particle mass m", "kg"), "restitution": ("coefficient of restitution e", "1")}
 
-#: Where the paper's scene files live in a source checkout.
-SCENES_DIR = Path(__file__).resolve().parents[2] / "campaigns" / "paper"
+#: The paper's scene files, shipped with the package (campaigns/paper in a checkout).
+SCENES_DIR = shipped_scene("paper")
 
 
 @dataclass(frozen=True)

@@ -2,31 +2,28 @@
 
 Exceedance of a threshold v by column X: p = k / N with k = #{X > v}; its Monte Carlo
 standard error sqrt(p (1 - p) / N); and the 95 % Wilson score interval
-(Wilson, J. Am. Stat. Assoc. 22 (1927) 209-212), which stays inside [0, 1] and is not
-degenerate at k = 0 or k = N.
+(Wilson, J. Am. Stat. Assoc. 22 (1927) 209-212; scipy.stats.binomtest's ``"wilson"``
+method, without continuity correction), which stays inside [0, 1] and is not degenerate
+at k = 0 or k = N.
 """
 
 import math
 
 import numpy as np
+from scipy.stats import binomtest
 
 from .campaign import INPUT_COLUMNS, is_complete, is_sequence, read_campaign
 from .outputs import COLUMNS
 
 QUANTILES = (0.01, 0.05, 0.50, 0.95, 0.99, 0.999)
-#: Two-sided 95 % standard normal quantile.
-Z95 = 1.959963984540054
 
 
-def wilson_interval(k, n, z=Z95):
-    """Wilson score interval of a binomial proportion k / n."""
+def wilson_interval(k, n, confidence_level=0.95):
+    """Wilson score interval of a binomial proportion k / n (NaN for n = 0)."""
     if n == 0:
         return (math.nan, math.nan)
-    p = k / n
-    den = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    ci = binomtest(k, n).proportion_ci(confidence_level=confidence_level, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 def parse_threshold(text, columns):
