@@ -49,7 +49,8 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import eigh
 from scipy.optimize import minimize_scalar
 
-from bladestrike.impact import CONTACT_MIN_RESTITUTION, contact_damping
+from bladestrike.kernels.contact import contact_damping
+from bladestrike.validation import CONTACT_MIN_RESTITUTION
 from bladestrike.quadrature import quadratures
 from bladestrike.rotating import stiffness_matrix
 

@@ -217,7 +217,7 @@ def test_non_empty_out_refused_without_resume(tmp_path, capsys):
     out = tmp_path / "run"
     out.mkdir()
     (out / "notes.txt").write_text("mine")
-    with pytest.raises(ValueError, match="--out"):
+    with pytest.raises(ValueError, match="^out .* exists and is not empty"):
         run_campaign(load_scene(scene), out)
     assert main(["run", str(scene), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
@@ -418,7 +418,7 @@ def test_progress_on_a_terminal_only(tmp_path):
     base = [sys.executable, "-m", "bladestrike", "run", str(scene), "--chunk-size", "2000"]
     shown = _run_on_pty(base + ["--out", str(tmp_path / "a")])
     # Updates are rewritten in place (carriage returns) and end at the total.
-    assert "30,000 / 30,000 strikes" in shown and "strikes/s" in shown and "s left" in shown
+    assert "30,000 / 30,000 strikes" in shown and "strikes/s" in shown and "left" in shown
     assert "\r" in shown
     quiet = _run_on_pty(base + ["--out", str(tmp_path / "b"), "--quiet"])
     assert quiet == ""

@@ -15,7 +15,7 @@ from reference import dense_max_abs
 from scipy.optimize import brentq
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.impact import contact_damping_ratio, kelvin_voigt_restitution
+from bladestrike.kernels.contact import contact_damping_ratio, kelvin_voigt_restitution
 from bladestrike.impact_model import ImpactModel
 from bladestrike.modes import mode_shapes
 

@@ -10,8 +10,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.impact import contact_damping
-from bladestrike.kernel import peak_abs, spectrum
+from bladestrike.kernels.contact import contact_damping
+from bladestrike.kernels.free import spectrum
+from bladestrike.kernels.peak import peak_abs
 from bladestrike.modes import mode_shapes
 from reference import dense_max_abs, modal_solution, post_impact_state
 
@@ -50,7 +51,7 @@ def test_zero_damping_is_the_undamped_kernel(paper_solution):
     a = np.linspace(0.5, 5.0, 9)
     r0 = strike_many(paper_solution, a, 0.1, 0.7)
     r1 = strike_many(paper_solution, a, 0.1, 0.7, damping=np.zeros(7))
-    for k in ("impulse", "energy", "max_tip_deflection", "time_of_max_tip", "max_root_moment"):
+    for k in ("impulse", "energy", "max_tip_deflection", "time_of_max", "max_root_moment"):
         np.testing.assert_array_equal(r0[k], r1[k])
 
 

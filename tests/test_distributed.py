@@ -150,11 +150,11 @@ def test_output_to_an_fsspec_url_pyarrow_does_not_know(tmp_path):
 
 
 def test_unreachable_scheduler_is_refused_before_anything_is_written(tmp_path, monkeypatch):
-    from bladestrike import distributed as dist
+    from bladestrike.campaign import distributed as dist
 
     monkeypatch.setattr(dist, "CONNECT_TIMEOUT", 2)
     scene = parse_scene(SCENE.format(window=0.5, count=1000))
-    with pytest.raises(ValueError, match=r"--scheduler tcp://127.0.0.1:9: cannot reach"):
+    with pytest.raises(ValueError, match=r"scheduler tcp://127.0.0.1:9: cannot reach"):
         run_campaign(scene, tmp_path / "x", scheduler="tcp://127.0.0.1:9")
     assert not (tmp_path / "x").exists()
 

@@ -22,7 +22,7 @@ from fe_beam import FEBeam
 from fe_beam import strike as fe_strike
 
 from bladestrike import Beam, LinearValidityWarning, rotating_solution, strike
-from bladestrike.impact import contact_damping_ratio
+from bladestrike.kernels.contact import contact_damping_ratio
 from bladestrike.impact_model import ImpactModel
 
 

@@ -72,7 +72,7 @@ def test_rows_are_realizations_computed_as_the_api_computes_them(flock_run):
     np.testing.assert_array_equal(df["strikes"], np.diff(starts))
     np.testing.assert_array_equal(df["contacts"], r["contacts"])
     np.testing.assert_allclose(df["impulse"], r["impulse"], rtol=1e-14)
-    np.testing.assert_allclose(df["time_of_max"], p["time"] + r["time_of_max_tip"], rtol=1e-14)
+    np.testing.assert_allclose(df["time_of_max"], p["time"] + r["time_of_max"], rtol=1e-14)
     np.testing.assert_array_equal(df["recontact_truncated"], r["recontact_truncated"])
     # The first strike's inputs describe the row; empty realizations have NaN there.
     empty = df["strikes"] == 0

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.kernel import peak_abs, spectrum
+from bladestrike.kernels.free import spectrum
+from bladestrike.kernels.peak import peak_abs
 from bladestrike.modes import mode_shapes
 from reference import dense_max_abs, integrate, post_impact_state
 

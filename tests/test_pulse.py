@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.impact_model import ImpactModel
 from bladestrike.modes import mode_shapes
-from bladestrike.pulse import projectile_length
+from bladestrike.kernels.pulse import projectile_length
 
 
 def _force(shape, impulse, width):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from bladestrike.roots import FOUND, GAVE_UP, NONE, first_root, stack_buffer
+from bladestrike.kernels.roots import FOUND, GAVE_UP, NONE, first_root, stack_buffer
 
 
 def _g(amps, rates, y0, v):

@@ -32,7 +32,7 @@ def test_one_strike_without_recontact_is_the_single_strike_kernel(paper_solution
     seq = sequence_many(paper_solution, np.arange(41), 0.0, a, m, e, recontact=False,
                         impact=impact, damping=damping)
     for k in ("beam_velocity", "particle_velocity", "impulse", "energy", "max_tip_deflection",
-              "time_of_max_tip", "max_root_moment", "time_of_max_root", "contact_duration"):
+              "time_of_max", "max_root_moment", "time_of_max_root_moment", "contact_duration"):
         np.testing.assert_allclose(seq[k], one[k], rtol=1e-12, atol=1e-14, err_msg=k)
     assert np.all(seq["contacts"] == 1) and np.all(seq["strikes"] == 1)
     assert not seq["recontact_truncated"].any()

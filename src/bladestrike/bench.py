@@ -39,11 +39,11 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .impact import CONTACT_MIN_RESTITUTION
 from .impact_model import ImpactModel
 from .modes import mode_shapes
 from .rotating import rotating_solution
 from .shipped import shipped_scene
+from .validation import CONTACT_MIN_RESTITUTION
 from .strike import strike_many
 
 #: The standard benchmark scene, shipped with the package (campaigns/bench.toml in a checkout).
@@ -379,9 +379,9 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
             "peak_rtol": rtol, "us_per_strike": 1e6 * t_all / size["strikes"],
             "us_per_strike_1_thread": 1e6 * t_one / size["strikes"],
             "err_max_tip_deflection": _rel_err(r["max_tip_deflection"][:nref], refs["tip"][0]),
-            "err_time_of_max": float(np.max(np.abs(r["time_of_max_tip"][:nref]
+            "err_time_of_max": float(np.max(np.abs(r["time_of_max"][:nref]
                                                    - refs["tip"][1]))),
-            "err_time_of_max_median": float(np.median(np.abs(r["time_of_max_tip"][:nref]
+            "err_time_of_max_median": float(np.median(np.abs(r["time_of_max"][:nref]
                                                              - refs["tip"][1]))),
             "err_max_root_moment": _rel_err(r["max_root_moment"][:nref], refs["root"][0])})
 

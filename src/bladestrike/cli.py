@@ -1,6 +1,7 @@
 """The ``bladestrike`` command line (DESIGN.md section 4).
 
-Subcommands: ``modes``, ``strike``, ``run``, ``summary``, ``paper``, ``bench``. Bad input
+Subcommands: ``modes``, ``strike``, ``run``, ``summary``, ``paper``, ``bench``,
+``compile``. Bad input
 is reported on stderr as ``bladestrike: error: ...`` naming the parameter and its range,
 with exit status 2 and no traceback; heavy imports (pandas, matplotlib) are made only by
 the commands that need them.
@@ -150,6 +151,15 @@ def build_parser():
                    help="small sizes and fewer rows (seconds): checks that it runs, measures "
                         "little")
     p.set_defaults(func=_cmd_bench)
+
+    from .precompile import PARTS
+    p = sub.add_parser("compile", help="compile every kernel ahead of time into numba's cache "
+                       "(NUMBA_CACHE_DIR), for cluster images and CI")
+    p.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS),
+                   help="what to compile: impact models' strike kernels, the sequence kernel, "
+                   "the time histories (default: all)")
+    p.add_argument("--json", action="store_true", help="print seconds per part as JSON")
+    p.set_defaults(func=_cmd_compile)
     return parser
 
 
@@ -195,11 +205,8 @@ def _cmd_strike(args):
                    impact=impact, damping=damping, recontact=follow)
     for w in caught:
         print(f"bladestrike: warning: {w.message}", file=sys.stderr)
-    values = {"frequencies_hz": sol.frequencies_hz.tolist(), "beam_velocity": r.beam_velocity,
-              "particle_velocity": r.particle_velocity, "impulse": r.impulse,
-              "energy": r.energy, "max_tip_deflection": r.max_tip_deflection,
-              "time_of_max": r.time_of_max, "max_root_moment": r.max_root_moment}
-    assert tuple(values) == STRIKE_JSON_KEYS
+    values = {"frequencies_hz": sol.frequencies_hz.tolist(),
+              **{key: getattr(r, key) for key in STRIKE_JSON_KEYS[1:]}}
     if args.recontact:
         values["contacts"] = r.contacts
         values["contact_times"] = list(r.contact_times)
@@ -288,6 +295,20 @@ def _cmd_bench(args):
     if args.out is not None:
         write_bench(result, args.out)
     print(json.dumps(result) if args.json else format_tables(result))
+
+
+def _cmd_compile(args):
+    from .precompile import compile_kernels
+
+    def report(part, seconds):
+        if not args.json:
+            print(f"  {part:12s} {seconds:8.2f} s")
+
+    if not args.json:
+        print("compiling the kernels into numba's cache (a kernel already cached loads):")
+    times = compile_kernels(args.parts, report)
+    if args.json:
+        print(json.dumps(times))
 
 
 def main(argv=None):

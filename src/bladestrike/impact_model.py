@@ -18,11 +18,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import validation
-from .impact import CONTACT_MIN_RESTITUTION
-from .pulse import BIRD_ASPECT, BIRD_DENSITY
+from .kernels import layouts
+from .validation import BIRD_ASPECT, BIRD_DENSITY, CONTACT_MIN_RESTITUTION
 
 KINDS = validation.IMPACT_MODELS
 PULSE_SHAPES = validation.PULSE_SHAPES
+
+#: Kernel codes of the impact models and pulse shapes.
+_IMPACT_CODES = {"restitution": layouts.CODE_RESTITUTION, "contact": layouts.CODE_CONTACT,
+                 "pulse": layouts.CODE_PULSE}
+_PULSE_CODES = {"rect": layouts.PULSE_RECT, "half-sine": layouts.PULSE_HALF_SINE}
 
 
 @dataclass(frozen=True)
@@ -74,12 +79,38 @@ class ImpactModel:
         """Smallest e the model accepts (the contact dashpot cannot give e = 0)."""
         return CONTACT_MIN_RESTITUTION if self.kind == "contact" else 0.0
 
+    def contact_array(self):
+        """The contact parameters as a kernel array (:mod:`bladestrike.kernels.layouts`)."""
+        arr = np.empty(layouts.CONTACT_SIZE)
+        arr[layouts.CONTACT_STIFFNESS] = self.contact_stiffness
+        return arr
+
+    def pulse_array(self):
+        """The pulse parameters as a kernel array (:mod:`bladestrike.kernels.layouts`)."""
+        arr = np.empty(layouts.PULSE_SIZE)
+        arr[layouts.PULSE_SHAPE] = _PULSE_CODES[self.pulse_shape]
+        arr[layouts.PULSE_DURATION] = 0.0 if self.pulse_duration is None else self.pulse_duration
+        arr[layouts.PULSE_DENSITY] = self.projectile_density
+        arr[layouts.PULSE_ASPECT] = self.projectile_aspect
+        return arr
+
+    def stage_array(self):
+        """The parameters of this kind's strike-batch stage (:mod:`bladestrike.kernels.batch`):
+        the contact or pulse array, or an empty array for the restitution model."""
+        if self.kind == "contact":
+            return self.contact_array()
+        if self.kind == "pulse":
+            return self.pulse_array()
+        return np.empty(0)
+
     def array(self):
-        """The parameters as the kernel's ``impact`` argument (see strike_batch)."""
-        return np.array([KINDS.index(self.kind), float(self.contact_stiffness),
-                         PULSE_SHAPES.index(self.pulse_shape),
-                         0.0 if self.pulse_duration is None else float(self.pulse_duration),
-                         float(self.projectile_density), float(self.projectile_aspect)])
+        """The model as the sequence kernel's ``impact`` array: its code, then the contact
+        and the pulse fields (:mod:`bladestrike.kernels.layouts`)."""
+        arr = np.empty(layouts.IMPACT_SIZE)
+        arr[layouts.IMPACT_CODE] = _IMPACT_CODES[self.kind]
+        arr[layouts.IMPACT_CONTACT_FIELDS:][:layouts.CONTACT_SIZE] = self.contact_array()
+        arr[layouts.IMPACT_PULSE_FIELDS:][:layouts.PULSE_SIZE] = self.pulse_array()
+        return arr
 
     def describe(self):
         """The parameters that matter for this kind, as a dict (for metadata and output)."""
@@ -139,7 +170,10 @@ class Recontact:
 
     @staticmethod
     def array(value):
-        """The kernel's ``follow`` argument for a Recontact or None (off)."""
-        if value is None:
-            return np.array([0.0, DEFAULT_RECONTACT_ANGLE, 1.0])
-        return np.array([1.0, float(value.angle), float(value.max_contacts)])
+        """The kernel's ``follow`` array (:mod:`bladestrike.kernels.layouts`) for a Recontact
+        or None (off)."""
+        arr = np.empty(layouts.FOLLOW_SIZE)
+        arr[layouts.FOLLOW_ON] = 0.0 if value is None else 1.0
+        arr[layouts.FOLLOW_ANGLE] = DEFAULT_RECONTACT_ANGLE if value is None else value.angle
+        arr[layouts.FOLLOW_MAX_CONTACTS] = 1.0 if value is None else value.max_contacts
+        return arr

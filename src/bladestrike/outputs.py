@@ -1,68 +1,186 @@
-"""Every output quantity declared once: name, dtype, unit and meaning.
+"""The output registry: every column of a campaign, a strike and the per-strike table,
+declared once.
 
-The command line's JSON, its tables and (later) the Parquet schema all read their
-names and units from :data:`COLUMNS`.
+Each :class:`Column` holds its name, dtype, unit and meaning, the row of the kernels'
+result array that holds it (:mod:`bladestrike.kernels.layouts`), the peak search it needs,
+and whether it is a time that the strike's own time makes absolute. Everything else reads
+from here: the columns returned by :func:`bladestrike.strike.strike_many` and
+``sequence_many`` (:func:`kernel_columns`), the outputs a scene may ask for and the searches
+they need (:func:`bladestrike.scene.parse_scene`), the Parquet schema, the keys of
+``bladestrike strike --json`` (:data:`STRIKE_JSON_KEYS`), the per-strike table, and the
+column tables of docs/campaigns.md (:func:`markdown_table`, tested equal).
 """
 
 from dataclasses import dataclass
 
+import numpy as np
+
+from .kernels import layouts
+
+#: Peak searches a column can need: the tip deflection's and the root moment's.
+SEARCHES = ("tip", "root")
+
 
 @dataclass(frozen=True)
 class Column:
-    """Declaration of one output quantity."""
+    """Declaration of one column.
+
+    Attributes
+    ----------
+    name, dtype, unit, description : str
+    input : bool
+        A sampled input (every campaign row has it), not a computed output.
+    slot : int or None
+        Row of the kernels' ``out`` (outputs) or ``per`` (per-strike table) array that holds
+        it; None when it is not a kernel row (inputs, and outputs derived from others).
+    search : {"tip", "root"} or None
+        The peak search the column needs; a scene that asks for no column of a search
+        does not run it.
+    time : bool
+        A time since the strike in the kernel's row, made absolute by adding the strike's
+        time [s].
+    sequence : bool
+        Computed only by the sequence kernel (a campaign row is then a realization).
+    strike_json : bool
+        A key of ``bladestrike strike --json`` (DESIGN.md section 4), after frequencies_hz.
+    """
 
     name: str
     dtype: str
     unit: str
     description: str
+    input: bool = False
+    slot: int = None
+    search: str = None
+    time: bool = False
+    sequence: bool = False
+    strike_json: bool = False
 
 
+def _input(name, dtype, unit, description):
+    return Column(name, dtype, unit, description, input=True)
+
+
+#: Every column of a campaign's rows, inputs first, in table order.
 COLUMNS = {c.name: c for c in (
-    Column("strike_id", "int64", "1", "strike number within the campaign"),
-    Column("time", "float64", "s", "strike time t_I"),
-    Column("location", "float64", "m", "impact location a from the root"),
-    Column("mass", "float64", "kg", "particle mass m"),
-    Column("restitution", "float64", "1", "coefficient of restitution e"),
-    Column("omega", "float64", "rad/s", "hub angular speed"),
+    _input("strike_id", "int64", "1", "strike number within the campaign"),
+    _input("time", "float64", "s", "strike time t_I"),
+    _input("location", "float64", "m", "impact location a from the root"),
+    _input("mass", "float64", "kg", "particle mass m"),
+    _input("restitution", "float64", "1", "coefficient of restitution e"),
+    _input("omega", "float64", "rad/s", "hub angular speed"),
     Column("beam_velocity", "float64", "m/s",
-           "impact-point velocity before impact, v_b = omega (r + a) + phi(a) . qdot"),
-    Column("particle_velocity", "float64", "m/s", "particle velocity after impact"),
-    Column("impulse", "float64", "N s", "impulse magnitude J"),
-    Column("energy", "float64", "J", "vibration energy of the beam after impact"),
+           "impact-point velocity before impact, v_b = omega (r + a) + phi(a) . qdot",
+           slot=layouts.OUT_BEAM_VELOCITY, strike_json=True),
+    Column("particle_velocity", "float64", "m/s", "particle velocity after impact",
+           slot=layouts.OUT_PARTICLE_VELOCITY, strike_json=True),
+    Column("impulse", "float64", "N s", "impulse magnitude J",
+           slot=layouts.OUT_IMPULSE, strike_json=True),
+    Column("energy", "float64", "J", "vibration energy of the beam after impact",
+           slot=layouts.OUT_ENERGY, strike_json=True),
     Column("max_tip_deflection", "float64", "m",
-           "maximum of |tip deflection| over the window [t_I, t_I + window]"),
-    Column("time_of_max", "float64", "s", "absolute time of max_tip_deflection"),
+           "maximum of |tip deflection| over the window [t_I, t_I + window]",
+           slot=layouts.OUT_MAX_TIP, search="tip", strike_json=True),
+    Column("time_of_max", "float64", "s", "absolute time of max_tip_deflection",
+           slot=layouts.OUT_TIME_TIP, search="tip", time=True, strike_json=True),
     Column("max_root_moment", "float64", "N m",
-           "maximum of |root bending moment| over the window"),
-    Column("time_of_max_root_moment", "float64", "s", "absolute time of max_root_moment"),
+           "maximum of |root bending moment| over the window",
+           slot=layouts.OUT_MAX_ROOT, search="root", strike_json=True),
+    Column("time_of_max_root_moment", "float64", "s", "absolute time of max_root_moment",
+           slot=layouts.OUT_TIME_ROOT, search="root", time=True),
     Column("contact_duration", "float64", "s",
-           "duration of the contact phase or force pulse (0 for the rigid impact)"),
+           "duration of the contact phase or force pulse (0 for the rigid impact)",
+           slot=layouts.OUT_CONTACT_DURATION),
     Column("linear_validity_exceeded", "bool", "1",
            "max_tip_deflection exceeds the linear-validity limit ([model].linear_limit "
-           "times L, default 10 % of L): the small-deflection model is not valid"),
+           "times L, default 10 % of L): the small-deflection model is not valid",
+           search="tip"),
     Column("contacts", "int64", "1",
            "number of contacts of the realization's particles with the beam (re-contacts "
-           "included)"),
-    Column("strikes", "int64", "1", "number of strikes in the realization"),
+           "included)", slot=layouts.OUT_CONTACTS, sequence=True),
+    Column("strikes", "int64", "1", "number of strikes in the realization",
+           slot=layouts.OUT_STRIKES, sequence=True),
     Column("recontact_truncated", "bool", "1",
            "a particle was dropped while it could still meet the beam: at the rotation "
-           "angle [model].recontact_angle after its first impact, or at max_contacts"),
+           "angle [model].recontact_angle after its first impact, or at max_contacts",
+           slot=layouts.OUT_TRUNCATED, sequence=True),
 )}
+
+#: The sampled inputs, in table order.
+INPUT_COLUMNS = tuple(c.name for c in COLUMNS.values() if c.input)
+#: The outputs a scene may ask for, in table order.
+OUTPUT_COLUMNS = tuple(c.name for c in COLUMNS.values() if not c.input)
+
+
+def _per_strike(name, description, slot=None):
+    # A per-strike column: dtype and unit are those of the campaign column of that name.
+    base = COLUMNS[name] if name in COLUMNS else None
+    dtype, unit = (base.dtype, base.unit) if base else ("int64", "1")
+    return Column(name, dtype, unit, description, input=slot is None, slot=slot)
+
 
 #: Columns of a sequence campaign's per-strike table (``_strikes-part-*.parquet``).
 STRIKE_COLUMNS = {c.name: c for c in (
-    Column("strike_id", "int64", "1", "realization (row) the strike belongs to"),
-    Column("strike", "int64", "1", "strike number within its realization, by arrival"),
-    Column("time", "float64", "s", "absolute arrival time of the strike"),
-    Column("location", "float64", "m", "impact location a from the root"),
-    Column("mass", "float64", "kg", "particle mass m"),
-    Column("restitution", "float64", "1", "coefficient of restitution e"),
-    Column("beam_velocity", "float64", "m/s", "impact-point velocity at the strike's arrival"),
-    Column("impulse", "float64", "N s", "total impulse of the strike's contacts"),
-    Column("particle_velocity", "float64", "m/s", "particle velocity after its last contact"),
-    Column("contacts", "int64", "1", "number of contacts of the strike's particle"),
+    _per_strike("strike_id", "realization (row) the strike belongs to"),
+    _per_strike("strike", "strike number within its realization, by arrival"),
+    _per_strike("time", "absolute arrival time of the strike"),
+    _per_strike("location", "impact location a from the root"),
+    _per_strike("mass", "particle mass m"),
+    _per_strike("restitution", "coefficient of restitution e"),
+    _per_strike("beam_velocity", "impact-point velocity at the strike's arrival",
+                layouts.PER_BEAM_VELOCITY),
+    _per_strike("impulse", "total impulse of the strike's contacts", layouts.PER_IMPULSE),
+    _per_strike("particle_velocity", "particle velocity after its last contact",
+                layouts.PER_PARTICLE_VELOCITY),
+    _per_strike("contacts", "number of contacts of the strike's particle",
+                layouts.PER_CONTACTS),
 )}
 
 #: Keys of ``bladestrike strike --json``, in order (DESIGN.md section 4).
-STRIKE_JSON_KEYS = ("frequencies_hz", "beam_velocity", "particle_velocity", "impulse", "energy",
-                    "max_tip_deflection", "time_of_max", "max_root_moment")
+STRIKE_JSON_KEYS = ("frequencies_hz",) + tuple(c.name for c in COLUMNS.values()
+                                               if c.strike_json)
+
+
+def searches(names):
+    """The peak searches (subset of SEARCHES, in that order) that columns ``names`` need."""
+    wanted = {COLUMNS[c].search for c in names}
+    return tuple(s for s in SEARCHES if s in wanted)
+
+
+def _typed(column, row):
+    if column.dtype == "bool":
+        return row > 0.0
+    if column.dtype == "int64":
+        return row.astype(np.int64)
+    return row
+
+
+def kernel_columns(out, time=0.0, registry=COLUMNS):
+    """The named columns of a kernel result array.
+
+    Parameters
+    ----------
+    out : ndarray, shape (R, N)
+        Rows written by a kernel (layouts.OUT_* or, with ``registry=STRIKE_COLUMNS``,
+        layouts.PER_*); every column whose slot is below R is returned.
+    time : float or ndarray, shape (N,)
+        Absolute time of each strike [s], added to the columns that are times.
+    registry : dict of Column
+
+    Returns
+    -------
+    dict of ndarray, shape (N,)
+    """
+    result = {}
+    for c in registry.values():
+        if c.slot is not None and c.slot < out.shape[0]:
+            result[c.name] = time + out[c.slot] if c.time else _typed(c, out[c.slot])
+    return result
+
+
+def markdown_table(registry):
+    """The registry as the markdown table of docs/campaigns.md."""
+    lines = ["| column | dtype | unit | description |", "|---|---|---|---|"]
+    lines += [f"| `{c.name}` | {c.dtype} | {c.unit} | {c.description.replace('|', chr(92) + '|')} |"
+              for c in registry.values()]
+    return "\n".join(lines)

@@ -35,21 +35,9 @@ from pathlib import Path
 from . import validation
 from .beam import Beam
 from .impact_model import ImpactModel, Recontact
-from .outputs import COLUMNS
+from .outputs import COLUMNS, OUTPUT_COLUMNS, searches
 from .rotating import check_speed_range
 from .sampling import Flock, parse_distribution, parse_flock
-
-#: Output columns a scene may ask for; the peak searches they need.
-OUTPUTS = {
-    "beam_velocity": None, "particle_velocity": None, "impulse": None, "energy": None,
-    "max_tip_deflection": "tip", "time_of_max": "tip",
-    "max_root_moment": "root", "time_of_max_root_moment": "root",
-    "linear_validity_exceeded": "tip", "contact_duration": None,
-    "contacts": None, "strikes": None, "recontact_truncated": None,
-}
-
-#: Outputs that only a sequence campaign computes.
-SEQUENCE_OUTPUTS = ("contacts", "strikes", "recontact_truncated")
 
 _SECTIONS = {
     "beam": ("length", "E", "I", "rho", "hub_radius"),
@@ -100,12 +88,12 @@ class Scene:
         """Whether the campaign runs impact sequences (re-contact, flock, or their outputs):
         then a row is a realization (:mod:`bladestrike.sequence`)."""
         return (self.recontact is not None or self.flock is not None or self.strike_table
-                or any(c in SEQUENCE_OUTPUTS for c in self.columns))
+                or any(COLUMNS[c].sequence for c in self.columns))
 
     @property
     def peaks(self):
         """Peak searches the requested outputs need (``"tip"``, ``"root"``)."""
-        return tuple(p for p in ("tip", "root") if p in {OUTPUTS[c] for c in self.columns})
+        return searches(self.columns)
 
     @property
     def digest(self):
@@ -190,10 +178,9 @@ def parse_scene(text):
     if not isinstance(cols, list) or not cols:
         raise ValueError("[outputs].columns must be a non-empty list of output names")
     for c in cols:
-        validation.choice("[outputs].columns", c, tuple(OUTPUTS))
+        validation.choice("[outputs].columns", c, OUTPUT_COLUMNS)
     if len(set(cols)) != len(cols):
         raise ValueError("[outputs].columns lists a column twice")
-    assert all(c in COLUMNS for c in OUTPUTS)
     strike_table = sec["outputs"].get("strike_table", False)
     if not isinstance(strike_table, bool):
         raise ValueError(f"[outputs].strike_table must be true or false, got {strike_table!r}")

@@ -10,22 +10,32 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel, sequence, validation
-from .contact import phase_series
-from .impact import contact_damping
+from . import validation
 from .impact_model import ImpactModel, Recontact
+from .kernels import layouts
+from .kernels.batch import finish_batch, setup_batch
+from .kernels.contact import contact_batch, contact_damping, phase_series
+from .kernels.free import evaluate_series, spectrum
+from .kernels.pulse import pulse_batch, pulse_series, pulse_width
+from .kernels.restitution import restitution_batch
+from .kernels.sequence import sequence_batch
 from .modes import mode_shapes, mode_table
-from .pulse import pulse_series, pulse_width
+from .outputs import COLUMNS, SEARCHES, STRIKE_COLUMNS, kernel_columns
 from .rotating import RotatingSolution
 
-#: Default peak-search relative tolerance (see :mod:`bladestrike.kernel`).
+#: Default peak-search relative tolerance (see :mod:`bladestrike.kernels.peak`).
 DEFAULT_PEAK_RTOL = 1e-6
 #: Default strike time t_I [s] and observation window [s] (DESIGN.md section 4).
 DEFAULT_TIME = 1.0
 DEFAULT_WINDOW = 5.0
 
 #: Peak searches that can be asked for.
-PEAKS = ("tip", "root")
+PEAKS = SEARCHES
+#: The impact stage of a strike batch, per impact model (:mod:`bladestrike.kernels.batch`).
+_IMPACT_STAGES = {"restitution": restitution_batch, "contact": contact_batch,
+                  "pulse": pulse_batch}
+#: Strikes per call of the batch kernels: bounds their per-strike modal buffers.
+_STRIKES_PER_CALL = 16384
 
 
 class LinearValidityWarning(UserWarning):
@@ -46,7 +56,7 @@ def _column(name, value, count, check):
     return arr
 
 
-def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
+def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *, time=0.0,
                 window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
                 state=None, modal=False, linear_limit=validation.DEFAULT_LINEAR_LIMIT,
                 impact="restitution", damping=0.0):
@@ -64,6 +74,9 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         Coefficient of restitution e, in [0, 1].
     particle_velocity : float or array_like
         Particle velocity v_m before impact along the bending direction [m/s].
+    time : float or array_like
+        Strike time t_I [s], added to the times of the maxima (default 0: times since
+        impact).
     window : float
         Observation window after impact [s], > 0.
     peak_rtol : float
@@ -92,8 +105,9 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     -------
     dict of ndarray
         ``beam_velocity, particle_velocity, impulse, energy, max_tip_deflection,
-        time_of_max_tip (since impact), max_root_moment, time_of_max_root (since
-        impact), contact_duration [s] (0 for the rigid impact)``, each shape (N,); with the
+        time_of_max, max_root_moment, time_of_max_root_moment (``time`` plus the time
+        since impact), contact_duration [s] (0 for the rigid impact)``, each shape (N,)
+        (:data:`bladestrike.outputs.COLUMNS`); with the
         tip peak also ``linear_validity_exceeded`` (bool, max_tip_deflection >
         linear_limit * L). For the contact and pulse models, times count from the start of
         the impact and ``modal`` holds the free response after it, extended back to its
@@ -104,6 +118,7 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         solution, location, mass, restitution, particle_velocity, window, peak_rtol, peaks,
         linear_limit, impact, damping)
     count = strikes.shape[1]
+    time = _column("time", time, count, validation.finite)
     beam = solution.beam
     n = solution.n
     L = beam.length
@@ -119,18 +134,42 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
         if not np.all(np.isfinite(state_arr)):
             raise ValueError("state must be finite")
         state_arr = np.ascontiguousarray(state_arr)
-    model = _model(solution)
-    coef = output_coefficients(solution)
     want = np.array([p in peaks for p in PEAKS])
-    out = np.empty((kernel.N_COLUMNS, count))
+    out = np.empty((layouts.OUT_STRIKE_ROWS, count))
     modal_arr = np.empty((count if modal else 0, 2, n))
-    kernel.strike_batch(model, impact.array(), np.ascontiguousarray(solution.vectors),
-                        np.ascontiguousarray(solution.quad.M), mode_table(n), spec, coef,
-                        strikes, state_arr, peak_rtol, window, want, out, modal_arr)
-    result = _columns(out, peaks, linear_limit * L)
+    for lo in range(0, count, _STRIKES_PER_CALL):
+        hi = min(count, lo + _STRIKES_PER_CALL)
+        _strike_batch(solution, impact, spec, np.ascontiguousarray(strikes[:, lo:hi]),
+                      state_arr[lo:hi], peak_rtol, window, want, out[:, lo:hi],
+                      modal_arr[lo:hi])
+    result = _columns(out, time, peaks, linear_limit * L)
     if modal:
         result["modal"] = modal_arr
     return result
+
+
+def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, out, modal):
+    # The three stages of kernels.batch on strikes (STRIKE_ROWS, m); out and modal are
+    # written (views are copied back).
+    m = strikes.shape[1]
+    n = solution.n
+    coef = output_coefficients(solution)
+    p = np.empty((m, n))
+    inverse_mass = np.empty(m)
+    ydot = np.empty(m)
+    before = np.empty((m, 2, n))
+    after = np.empty((m, 2, n))
+    rows = np.empty((out.shape[0], m))
+    phase_max = np.empty((0 if impact.kind == "restitution" else m, 2, 2))
+    modal_rows = np.empty((modal.shape[0], 2, n))
+    setup_batch(_model(solution), np.ascontiguousarray(solution.vectors),
+                np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
+                np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
+    _IMPACT_STAGES[impact.kind](impact.stage_array(), spec, coef, window, strikes, p,
+                                inverse_mass, ydot, before, after, phase_max, rows)
+    finish_batch(spec, coef, window, rtol, want, after, phase_max, rows, modal_rows)
+    out[:] = rows
+    modal[:] = modal_rows
 
 
 def _validate(solution, location, mass, restitution, particle_velocity, window, peak_rtol,
@@ -160,33 +199,27 @@ def _validate(solution, location, mass, restitution, particle_velocity, window, 
     return strikes, window, peak_rtol, linear_limit, spec
 
 
-def _columns(out, peaks, limit):
-    # The named columns of a kernel's ``out`` rows shared by strike_batch and
-    # sequence_batch, with the linear-validity flag when the tip peak was searched.
-    result = {
-        "beam_velocity": out[kernel.COL_BEAM_VELOCITY],
-        "particle_velocity": out[kernel.COL_PARTICLE_VELOCITY],
-        "impulse": out[kernel.COL_IMPULSE],
-        "energy": out[kernel.COL_ENERGY],
-        "max_tip_deflection": out[kernel.COL_MAX_TIP],
-        "time_of_max_tip": out[kernel.COL_TIME_TIP],
-        "max_root_moment": out[kernel.COL_MAX_ROOT],
-        "time_of_max_root": out[kernel.COL_TIME_ROOT],
-        "contact_duration": out[kernel.COL_CONTACT_DURATION],
-    }
+def _columns(out, time, peaks, limit):
+    # The registry's columns of a kernel's ``out`` rows (strike and sequence kernels),
+    # with the linear-validity flag when the tip peak was searched.
+    result = kernel_columns(out, time)
     if "tip" in peaks:
         result["linear_validity_exceeded"] = result["max_tip_deflection"] > limit
     return result
 
 
 def _model(solution):
-    # The kernel's ``model`` argument.
-    return np.array([solution.omega, solution.beam.hub_radius, solution.beam.length,
-                     1.0 if solution.direction == "chordwise" else 0.0])
+    # The kernels' ``model`` array (kernels.layouts).
+    model = np.empty(layouts.MODEL_SIZE)
+    model[layouts.MODEL_OMEGA] = solution.omega
+    model[layouts.MODEL_HUB_RADIUS] = solution.beam.hub_radius
+    model[layouts.MODEL_LENGTH] = solution.beam.length
+    model[layouts.MODEL_RIGID] = 1.0 if solution.direction == "chordwise" else 0.0
+    return model
 
 
 def sequence_many(solution, starts, arrival, location, mass, restitution, particle_velocity=0.0,
-                  *, window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
+                  *, time=0.0, window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
                   recontact=True, contact_times=0, final_state=False,
                   linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution",
                   damping=0.0):
@@ -203,6 +236,9 @@ def sequence_many(solution, starts, arrival, location, mass, restitution, partic
         non-decreasing within a realization.
     location, mass, restitution, particle_velocity
         Per strike, as in :func:`strike_many`.
+    time : float or array_like, shape (R,)
+        Absolute time of each realization's start [s], added to the times of the maxima
+        (default 0: times from the window's start).
     window : float
         The realization's window [s], > 0; the beam is at rest at its start.
     recontact : bool or Recontact
@@ -223,8 +259,8 @@ def sequence_many(solution, starts, arrival, location, mass, restitution, partic
         Per realization (shape (R,)): ``beam_velocity`` and ``particle_velocity`` of its
         first strike (the latter after its last contact; NaN without a strike),
         ``impulse`` (total), ``energy`` (after the last impact), ``max_tip_deflection``,
-        ``time_of_max_tip``, ``max_root_moment``, ``time_of_max_root`` (from the window's
-        start), ``contact_duration`` (total), ``contacts``, ``strikes``,
+        ``time_of_max``, ``max_root_moment``, ``time_of_max_root_moment`` (``time`` plus
+        the time from the window's start), ``contact_duration`` (total), ``contacts``, ``strikes``,
         ``recontact_truncated``, and with the tip peak ``linear_validity_exceeded``;
         ``per_strike``: dict of ``beam_velocity``, ``impulse``, ``particle_velocity``,
         ``contacts`` of every strike (shape (S,)); ``contact_times`` shape (R, C) [s].
@@ -259,32 +295,23 @@ def sequence_many(solution, starts, arrival, location, mass, restitution, partic
     if isinstance(contact_times, bool) or not isinstance(contact_times, (int, np.integer)) \
             or contact_times < 0:
         raise ValueError(f"contact_times must be an integer >= 0, got {contact_times!r}")
-    table = np.empty((5, total))
-    table[0] = arrival
-    table[1:] = strikes
     count = starts.size - 1
-    out = np.empty((sequence.N_SEQUENCE_COLUMNS, count))
-    per = np.empty((sequence.N_STRIKE_COLUMNS, total))
+    time = _column("time", time, count, validation.finite)
+    table = np.empty((layouts.SEQUENCE_STRIKE_ROWS, total))
+    table[:layouts.STRIKE_ROWS] = strikes
+    table[layouts.STRIKE_ARRIVAL] = arrival
+    out = np.empty((layouts.OUT_ROWS, count))
+    per = np.empty((layouts.PER_ROWS, total))
     times = np.empty((count, int(contact_times)))
     final = np.empty((count if final_state else 0, 2, solution.n))
-    sequence.sequence_batch(_model(solution), impact.array(), Recontact.array(follow),
-                            np.ascontiguousarray(solution.vectors), mode_table(solution.n),
-                            spec, output_coefficients(solution), table,
-                            np.ascontiguousarray(starts, dtype=np.int64), peak_rtol, window,
-                            np.array([p in peaks for p in PEAKS]), out, per, times, final)
-    result = _columns(out, peaks, linear_limit * solution.beam.length)
-    result.update({
-        "contacts": out[sequence.COL_CONTACTS].astype(np.int64),
-        "strikes": out[sequence.COL_STRIKES].astype(np.int64),
-        "recontact_truncated": out[sequence.COL_TRUNCATED] > 0.0,
-        "per_strike": {
-            "beam_velocity": per[sequence.STRIKE_BEAM_VELOCITY],
-            "impulse": per[sequence.STRIKE_IMPULSE],
-            "particle_velocity": per[sequence.STRIKE_PARTICLE_VELOCITY],
-            "contacts": per[sequence.STRIKE_CONTACTS].astype(np.int64),
-        },
-        "contact_times": times,
-    })
+    sequence_batch(_model(solution), impact.array(), Recontact.array(follow),
+                   np.ascontiguousarray(solution.vectors), mode_table(solution.n), spec,
+                   output_coefficients(solution), table,
+                   np.ascontiguousarray(starts, dtype=np.int64), peak_rtol, window,
+                   np.array([p in peaks for p in PEAKS]), out, per, times, final)
+    result = _columns(out, time, peaks, linear_limit * solution.beam.length)
+    result["per_strike"] = kernel_columns(per, registry=STRIKE_COLUMNS)
+    result["contact_times"] = times
     if final_state:
         result["final_state"] = final
     return result
@@ -297,9 +324,9 @@ def output_coefficients(solution):
 
 
 def solution_spectrum(solution, damping=0.0):
-    """Kernel modal spectrum (:func:`bladestrike.kernel.spectrum`) of a rotating solution;
-    ``damping`` is validated (one ratio or one per mode, in [0, 0.99])."""
-    return kernel.spectrum(solution.frequencies, validation.damping(damping, solution.n))
+    """Kernel modal spectrum (:func:`bladestrike.kernels.free.spectrum`) of a rotating
+    solution; ``damping`` is validated (one ratio or one per mode, in [0, 0.99])."""
+    return spectrum(solution.frequencies, validation.damping(damping, solution.n))
 
 
 def response_series(solution, modal, coef, tau, damping=0.0):
@@ -329,7 +356,7 @@ def response_series(solution, modal, coef, tau, damping=0.0):
     modal = np.ascontiguousarray(modal, dtype=float)
     coef = np.ascontiguousarray(coef, dtype=float)
     out = np.empty((modal.shape[0], coef.shape[0], tau.size))
-    kernel.evaluate_series(coef, modal, solution_spectrum(solution, damping), tau, out)
+    evaluate_series(coef, modal, solution_spectrum(solution, damping), tau, out)
     return out
 
 
@@ -491,8 +518,8 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
                                 damping, follow)
     if state is not None:
         state = np.asarray(state, dtype=float)[None]
-    r = strike_many(solution, location, mass, restitution, particle_velocity, window=window,
-                    peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True,
+    r = strike_many(solution, location, mass, restitution, particle_velocity, time=time,
+                    window=window, peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True,
                     linear_limit=linear_limit, impact=impact, damping=damping)
     impact = ImpactModel.of(impact)
     zeta = validation.damping(damping, solution.n)
@@ -500,23 +527,17 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
         mass=float(mass), restitution=float(restitution),
-        **_scalars(r, time),
+        **_scalars(r),
         eta0=r["modal"][0, 0].copy(), etadot0=r["modal"][0, 1].copy(),
         linear_limit=float(linear_limit), linear_validity_exceeded=exceeded, impact=impact,
         phase=_phase(solution, impact, location, mass, restitution, particle_velocity, state,
                      r["impulse"][0], r["beam_velocity"][0], zeta), damping=zeta)
 
 
-def _scalars(r, time):
-    # The StrikeResult fields of a one-strike result r (times made absolute).
-    return {"beam_velocity": float(r["beam_velocity"][0]),
-            "particle_velocity": float(r["particle_velocity"][0]),
-            "impulse": float(r["impulse"][0]), "energy": float(r["energy"][0]),
-            "max_tip_deflection": float(r["max_tip_deflection"][0]),
-            "time_of_max": time + float(r["time_of_max_tip"][0]),
-            "max_root_moment": float(r["max_root_moment"][0]),
-            "time_of_max_root_moment": time + float(r["time_of_max_root"][0]),
-            "contact_duration": float(r["contact_duration"][0])}
+def _scalars(r):
+    # The StrikeResult fields of a one-strike result r: its columns of the strike kernel.
+    return {c.name: float(r[c.name][0]) for c in COLUMNS.values()
+            if c.slot is not None and c.slot < layouts.OUT_STRIKE_ROWS}
 
 
 def _warn_validity(r, solution, linear_limit):
@@ -537,8 +558,8 @@ def _strike_sequence(solution, location, mass, restitution, time, window, partic
     # strike() with re-contacts: one realization of the sequence kernel.
     rerun = {"particle_velocity": particle_velocity, "recontact": follow, "impact": impact,
              "damping": damping}
-    r = sequence_many(solution, [0, 1], 0.0, location, mass, restitution, window=window,
-                      peak_rtol=peak_rtol, peaks=peaks, contact_times=follow.max_contacts,
+    r = sequence_many(solution, [0, 1], 0.0, location, mass, restitution, time=time,
+                      window=window, peak_rtol=peak_rtol, peaks=peaks, contact_times=follow.max_contacts,
                       linear_limit=linear_limit, **rerun)
     exceeded = _warn_validity(r, solution, linear_limit)
     times = r["contact_times"][0]
@@ -546,7 +567,7 @@ def _strike_sequence(solution, location, mass, restitution, time, window, partic
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
         mass=float(mass), restitution=float(restitution),
-        **_scalars(r, time),
+        **_scalars(r),
         eta0=nan, etadot0=nan.copy(), linear_limit=float(linear_limit),
         linear_validity_exceeded=exceeded, impact=ImpactModel.of(impact),
         damping=validation.damping(damping, solution.n), contacts=int(r["contacts"][0]),
@@ -568,15 +589,16 @@ def _phase(solution, impact, location, mass, restitution, particle_velocity, sta
     else:
         eta = np.ascontiguousarray((solution.vectors.T @ solution.quad.M @ state[0].T).T)
     freq = solution.frequencies
-    # The kernel's own parameter array, so that the phase is set up as the kernel set it up.
-    _, k, shape, duration, density, aspect = impact.array()
+    # The kernels' own parameter arrays, so that the phase is set up as the kernel set it up.
     if impact.kind == "contact":
+        k = impact.contact_array()[layouts.CONTACT_STIFFNESS]
         rigid = solution.omega * (solution.beam.hub_radius + location) \
             if solution.direction == "chordwise" else 0.0
-        return phase_series, (kernel.spectrum(freq, zeta), p, float(mass), k,
+        return phase_series, (spectrum(freq, zeta), p, float(mass), k,
                               contact_damping(float(restitution), k, float(mass)), eta[0],
                               eta[1], 0.0, float(particle_velocity) - rigid, True)
-    width = pulse_width(duration, float(mass), density, aspect,
-                        beam_velocity - float(particle_velocity))
-    return pulse_series, (kernel.spectrum(freq, zeta), p, int(shape), width, float(impulse),
-                          eta[0], eta[1])
+    pulse = impact.pulse_array()
+    width = pulse_width(pulse[layouts.PULSE_DURATION], float(mass), pulse[layouts.PULSE_DENSITY],
+                        pulse[layouts.PULSE_ASPECT], beam_velocity - float(particle_velocity))
+    return pulse_series, (spectrum(freq, zeta), p, int(pulse[layouts.PULSE_SHAPE]), width,
+                          float(impulse), eta[0], eta[1])

@@ -12,8 +12,8 @@ import math
 import numpy as np
 from scipy.stats import binomtest
 
-from .campaign import INPUT_COLUMNS, is_complete, is_sequence, read_campaign
-from .outputs import COLUMNS
+from .campaign import is_complete, is_sequence, read_campaign
+from .outputs import COLUMNS, INPUT_COLUMNS
 
 QUANTILES = (0.01, 0.05, 0.50, 0.95, 0.99, 0.999)
 

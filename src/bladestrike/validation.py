@@ -15,15 +15,26 @@ import numpy as np
 DIRECTIONS = ("chordwise", "flapwise")
 
 #: Impact models (:mod:`bladestrike.impact_model`): the paper's rigid restitution impact,
-#: a contact spring and dashpot, a soft-body force pulse. The order is the kernel's code.
+#: a contact spring and dashpot, a soft-body force pulse.
 IMPACT_MODELS = ("restitution", "contact", "pulse")
 
-#: Force-pulse shapes of the pulse model; the order is the kernel's code. The default is
+#: Force-pulse shapes of the pulse model. The default is
 #: the half-sine: a smooth pulse's force spectrum falls like 1/Omega^2 and the rectangle's
 #: only like 1/Omega, so the root moment (which weighs high modes most) of a rectangular
 #: pulse converges slowly in the number of modes (README, "Impact models").
 PULSE_SHAPES = ("rect", "half-sine")
 DEFAULT_PULSE_SHAPE = "half-sine"
+
+#: Smallest coefficient of restitution the contact model accepts: a dashpot ending its
+#: contact when the force vanishes reaches e -> 0 only as the damping ratio -> infinity
+#: (e ~ 1 / (4 zeta^2)); e = 1e-3 needs zeta ~ 16.
+CONTACT_MIN_RESTITUTION = 1e-3
+
+#: Default substitute-bird density [kg/m^3] and length-to-diameter ratio of the pulse
+#: model's projectile (gelatine with 10 % porosity, a cylinder twice as long as it is wide,
+#: as reviewed by Heimbs, Computers & Structures 89 (2011) 2093-2112).
+BIRD_DENSITY = 950.0
+BIRD_ASPECT = 2.0
 
 #: Default contact stiffness k_c [N/m] of the contact model: a 0.1 kg particle then stays
 #: in contact for about 2.6 ms at the paper's tip (e = 1), and 40 and 80 modes agree to

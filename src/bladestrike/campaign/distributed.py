@@ -36,11 +36,11 @@ def parse_scheduler(text):
     if text.startswith("local:"):
         count = text[len("local:"):]
         if not count.isdigit() or int(count) < 1:
-            raise ValueError(f"--scheduler local:N needs N a positive integer (workers), "
+            raise ValueError(f"scheduler local:N needs N a positive integer (workers), "
                              f"got {text!r}")
         return "local", int(count)
     if not text:
-        raise ValueError("--scheduler must be local, local:N or a scheduler address "
+        raise ValueError("scheduler must be local, local:N or a scheduler address "
                          "(e.g. tcp://host:8786)")
     return "address", text
 
@@ -48,8 +48,8 @@ def parse_scheduler(text):
 @functools.lru_cache(maxsize=8)
 def _scene_and_schema(text, seed, strikes):
     # Parsed once per worker process and campaign, not once per chunk.
-    from .campaign import arrow_schema
-    from .scene import parse_scene
+    from ..scene import parse_scene
+    from .parquet import arrow_schema
 
     scene = parse_scene(text)
     return scene, arrow_schema(scene, seed, strikes)
@@ -70,7 +70,7 @@ def chunk_task(scene_text, seed, strikes, chunk_size, index, url, threads):
     """
     import numba
 
-    from .campaign import chunk_table, write_chunk
+    from .parquet import chunk_table, write_chunk
     from .store import Store
 
     t0 = time.perf_counter()
@@ -89,7 +89,7 @@ def connect(scheduler):
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
-        raise ValueError("--scheduler needs dask.distributed: pip install -e \".[distributed]\"")\
+        raise ValueError("scheduler needs dask.distributed: pip install -e \".[distributed]\"")\
             from None
     kind, arg = parse_scheduler(scheduler)
     if kind == "local":
@@ -99,7 +99,7 @@ def connect(scheduler):
     try:
         return Client(arg, timeout=CONNECT_TIMEOUT), None
     except (OSError, TimeoutError) as exc:
-        raise ValueError(f"--scheduler {arg}: cannot reach the Dask scheduler: {exc}") from None
+        raise ValueError(f"scheduler {arg}: cannot reach the Dask scheduler: {exc}") from None
 
 
 def run_chunks(client, scene_text, seed, strikes, chunk_size, url, todo, threads, report):

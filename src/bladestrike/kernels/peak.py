@@ -13,7 +13,7 @@ omega_k = Omega_k). Each term is Re(C_k exp(s_k tau)) with C_k = a_k - i b_k and
 -sigma_k + i omega_k; |s_k| = Omega_k and the envelope decays, so |d^j/dtau^j term| <=
 R_k Omega_k^j for tau >= 0 (R_k = |C_k|): the bounds below, written for the undamped
 case, hold unchanged with damping. The modal spectrum is one array ``spec`` of shape
-(3, n): rows Omega_k, sigma_k, omega_k (:func:`spectrum`), modes in ascending Omega_k.
+(3, n): rows Omega_k, sigma_k, omega_k (:func:`bladestrike.kernels.free.spectrum`), modes in ascending Omega_k.
 
 Peak search (:func:`peak_abs`) finds max |y| over [0, duration] in three stages.
 
@@ -59,15 +59,9 @@ bound is tested on windows of 1e4 periods).
 import math
 
 import numpy as np
-from numba import prange
 
-from ._jit import inline_kernel, kernel, parallel_kernel
-from .contact import contact_phase
-from .free import advance, amplitudes, dot, phasor as _phasor, vibration_energy
-from .impact import contact_damping, restitution_impulse
-from .pulse import pulse_phase, pulse_width
-from .validation import IMPACT_MODELS
-from .modes import eval_phi_at
+from .._jit import inline_kernel, kernel
+from .free import advance, amplitudes, phasor as _phasor
 
 #: Grid intervals per period of the fastest mode.
 GRID_PER_PERIOD = 2
@@ -86,8 +80,6 @@ NEWTON_STEPS = 8
 ROUNDOFF_FACTOR = 256.0
 #: Phase Omega_k d below which a mode counts as slow in the split bound.
 SPLIT_PHASE = 1.0
-#: Strikes per block of the parallel loop (work buffers are allocated once per block).
-STRIKES_PER_BLOCK = 64
 _EPS = np.finfo(np.float64).eps
 #: Largest phase Omega_k |s| of a Newton step rotated by Taylor series (x^6 / 720 < 2e-17).
 SMALL_PHASE = 5e-3
@@ -95,24 +87,6 @@ SMALL_PHASE = 5e-3
 _EPS32 = 2.0**-24
 #: Safety factor on the rounding bound of the single-precision grid.
 GRID_ROUNDING = 2.0
-
-# Output columns written by strike_batch (rows of ``out``).
-COL_BEAM_VELOCITY = 0
-COL_PARTICLE_VELOCITY = 1
-COL_IMPULSE = 2
-COL_ENERGY = 3
-COL_MAX_TIP = 4
-COL_TIME_TIP = 5
-COL_MAX_ROOT = 6
-COL_TIME_ROOT = 7
-COL_CONTACT_DURATION = 8
-N_COLUMNS = 9
-
-#: Impact model codes of strike_batch's ``impact`` argument.
-IMPACT_RESTITUTION = IMPACT_MODELS.index("restitution")
-IMPACT_CONTACT = IMPACT_MODELS.index("contact")
-IMPACT_PULSE = IMPACT_MODELS.index("pulse")
-
 
 @inline_kernel
 def _phasor_derivatives(a, b, spec, zr, zi, lo, hi):
@@ -178,41 +152,13 @@ def _polish(a, b, spec, t0, lo, hi, zr, zi):
 
 
 @kernel
-def spectrum(freq, zeta):
-    """Modal spectrum of the kernels: undamped and damped frequencies, decay rates.
-
-    Parameters
-    ----------
-    freq : ndarray, shape (n,)
-        Undamped angular frequencies Omega_k [rad/s], > 0, ascending.
-    zeta : ndarray, shape (n,)
-        Modal damping ratios, in [0, 1).
-
-    Returns
-    -------
-    ndarray, shape (3, n)
-        Rows: Omega_k, sigma_k = zeta_k Omega_k [1/s], omega_k = Omega_k sqrt(1 - zeta_k^2)
-        [rad/s]. Mode k's free response is exp(-sigma_k t) (A cos omega_k t + B sin
-        omega_k t); |s_k| = Omega_k for s_k = -sigma_k + i omega_k, so every bound of the
-        undamped search holds with Omega_k.
-    """
-    n = freq.shape[0]
-    spec = np.empty((3, n))
-    for k in range(n):
-        spec[0, k] = freq[k]
-        spec[1, k] = zeta[k] * freq[k]
-        spec[2, k] = freq[k] * math.sqrt((1.0 - zeta[k]) * (1.0 + zeta[k]))
-    return spec
-
-
-@kernel
 def peak_tables(spec, duration):
     """Tables shared by every peak search over one window at one modal spectrum.
 
     Parameters
     ----------
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`spectrum`), modes in ascending Omega_k.
+        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`), modes in ascending Omega_k.
     duration : float
         Window length [s].
 
@@ -265,7 +211,7 @@ def table_buffers(n):
     rot = np.empty((MAX_LEVEL + 1, 4, n))
     half = np.empty(MAX_LEVEL + 1)
     split = np.zeros(MAX_LEVEL + 1, dtype=np.int64)
-    return tables, grid, rot, half, split, _workspace(n, tables)
+    return tables, grid, rot, half, split, workspace(n, tables)
 
 
 @kernel
@@ -295,7 +241,7 @@ def fill_tables(spec, duration, tables, grid, rot, half, split):
 
 
 @kernel
-def _workspace(n, tables):
+def workspace(n, tables):
     # Buffers of one peak search, reused from strike to strike.
     g = int(tables[1, 2])
     floats = np.empty((8 + 3 * (MAX_LEVEL + 1), n + 1))   # see _peak_search, _bisect
@@ -695,7 +641,7 @@ def peak_abs(a, b, spec, duration, rtol):
         Amplitudes of the response y = sum_k exp(-sigma_k tau) (a_k cos omega_k tau +
         b_k sin omega_k tau) [output unit].
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`spectrum`): Omega_k > 0 ascending, sigma_k, omega_k.
+        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`): Omega_k > 0 ascending, sigma_k, omega_k.
     duration : float
         Window length [s], >= 0.
     rtol : float
@@ -711,131 +657,8 @@ def peak_abs(a, b, spec, duration, rtol):
         Number of modal-sum evaluations (a cost measure).
     """
     tables, grid, rot, half, split = peak_tables(spec, duration)
-    work = _workspace(a.shape[0], tables)
+    work = workspace(a.shape[0], tables)
     return _peak_search(a, b, spec, duration, rtol, tables, grid, rot, half, split, work)
-
-
-@parallel_kernel
-def evaluate_series(coef, modal, spec, tau, out):
-    """Linear outputs of the free responses of many strikes at given times.
-
-    Parameters
-    ----------
-    coef : ndarray, shape (p, n)
-        Output coefficients per modal coordinate (rows: outputs such as the tip
-        deflection, the root moment, or the deflection at p positions).
-    modal : ndarray, shape (N, 2, n)
-        Modal displacement eta0 and velocity etadot0 of each strike just after impact.
-    spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`spectrum`).
-    tau : ndarray, shape (m,)
-        Times since impact [s].
-    out : ndarray, shape (N, p, m)
-        Written with the outputs.
-    """
-    n = spec.shape[1]
-    for s in prange(modal.shape[0]):
-        for j in range(tau.shape[0]):
-            for p in range(coef.shape[0]):
-                out[s, p, j] = 0.0
-            for k in range(n):
-                c, sn = _phasor(spec, k, tau[j])
-                eta = modal[s, 0, k]
-                mode = eta * c + (modal[s, 1, k] + spec[1, k] * eta) / spec[2, k] * sn
-                for p in range(coef.shape[0]):
-                    out[s, p, j] += coef[p, k] * mode
-
-
-@kernel
-def _transpose_times(matrix, vector, out):
-    # out = matrix^T @ vector with explicit loops (no BLAS call, no allocation per strike).
-    for k in range(matrix.shape[1]):
-        acc = 0.0
-        for j in range(matrix.shape[0]):
-            acc += matrix[j, k] * vector[j]
-        out[k] = acc
-
-
-@kernel
-def _times(matrix, vector, out):
-    # out = matrix @ vector with explicit loops.
-    for j in range(matrix.shape[0]):
-        acc = 0.0
-        for k in range(matrix.shape[1]):
-            acc += matrix[j, k] * vector[k]
-        out[j] = acc
-
-
-@kernel
-def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap, eta, etadot,
-                 coef, horizon, after, maxima):
-    """One impact of a particle on the beam in its current state, by the chosen model.
-
-    Parameters
-    ----------
-    impact : ndarray, shape (6,)
-        Impact model (see :func:`strike_batch`).
-    spec : ndarray, shape (3, n)
-        Modal spectrum.
-    p : ndarray, shape (n,)
-        V^T phi(a) at the impact point; ``inverse_mass`` = |p|^2 [1/kg].
-    mass, restitution : float
-        Particle mass [kg] and coefficient of restitution.
-    ydot : float
-        Particle velocity relative to the rigid motion of the point [m/s]; the approach
-        speed is p . eta' - ydot.
-    overlap : float
-        Penetration of the contact model's spring at the start [m] (0 at a first touch; > 0
-        when a contact its dashpot ended resumes before the gap opened: then the contact
-        starts without approach speed).
-    eta, etadot : ndarray, shape (n,)
-        Modal state at the start of the impact.
-    coef : ndarray, shape (2, n)
-        Output coefficients (tip deflection, root moment).
-    horizon : float
-        Longest impact phase followed [s].
-    after : ndarray, shape (2, n)
-        Written: modal state at the end of the impact phase.
-    maxima : ndarray, shape (2, 2)
-        Written: (max |output|, time since the start) during the phase (0 when instantaneous).
-
-    Returns
-    -------
-    duration : float
-        Impact phase [s] (0 for the rigid impact, or when the point does not approach).
-    dv : float
-        Change of the particle's velocity [m/s].
-    gap : float
-        The gap y - p . eta at the end of the phase [m] (0 but for the contact model, whose
-        dashpot can end the contact at a penetration, a negative gap).
-    impulse : float
-        Impulse on the particle [N s].
-    """
-    n = spec.shape[1]
-    code = int(impact[0])
-    relative = -ydot
-    for k in range(n):
-        relative += p[k] * etadot[k]
-        after[0, k] = eta[k]
-        after[1, k] = etadot[k]
-    maxima[:, :] = 0.0
-    if not (relative > 0.0 or (code == IMPACT_CONTACT and overlap > 0.0)):
-        return 0.0, 0.0, 0.0, 0.0
-    if code == IMPACT_CONTACT:
-        end, ydot_end, y_end = contact_phase(
-            spec, p, mass, impact[1], contact_damping(restitution, impact[1], mass), eta,
-            etadot, overlap, ydot, coef, horizon, after, maxima)
-        return end, ydot_end - ydot, mass * (ydot_end - ydot), y_end - dot(p, after[0])
-    if code == IMPACT_PULSE:
-        impulse = mass * (1.0 + restitution) * relative
-        width = pulse_width(impact[3], mass, impact[4], impact[5], relative)
-        end = pulse_phase(spec, p, int(impact[2]), width, impulse, eta, etadot, coef,
-                          horizon, after, maxima)
-        return end, (1.0 + restitution) * relative, impulse, 0.0
-    impulse, dv = restitution_impulse(relative, 0.0, mass, restitution, inverse_mass)
-    for k in range(n):
-        after[1, k] -= impulse * p[k]
-    return 0.0, dv, impulse, 0.0
 
 
 @kernel
@@ -871,117 +694,3 @@ def window_peak(spec, c, eta, etadot, start, duration, rtol, tables, grid, rot, 
     return peak, tau
 
 
-@parallel_kernel
-def strike_batch(model, impact, vectors, mass_matrix, table, spec, coef, strikes, state, rtol,
-                 duration, want, out, modal):
-    """Impact and closed-form response of many strikes at one speed.
-
-    Parameters
-    ----------
-    model : ndarray, shape (4,)
-        (omega [rad/s], hub radius [m], length [m], rigid factor): the rigid
-        impact-point speed is rigid_factor * omega * (r + a) (1 chordwise, 0 flapwise).
-    impact : ndarray, shape (6,)
-        (model code, contact stiffness k_c [N/m], pulse shape (0 rect, 1 half-sine), pulse
-        duration [s] (0: from the projectile length), projectile density [kg/m^3],
-        projectile length/diameter): IMPACT_RESTITUTION (the paper's rigid impact),
-        IMPACT_CONTACT (:mod:`bladestrike.contact`) or IMPACT_PULSE
-        (:mod:`bladestrike.pulse`).
-    vectors : ndarray, shape (n, n)
-        M-orthonormal rotating modes V.
-    mass_matrix : ndarray, shape (n, n)
-        Modal mass matrix M [kg].
-    table : ndarray, shape (4, n)
-        Eigenfunction table (see :mod:`bladestrike.modes`).
-    spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`spectrum`): rotating frequencies and modal damping.
-    coef : ndarray, shape (2, n)
-        Output coefficients: tip deflection, root moment.
-    strikes : ndarray, shape (4, N)
-        Rows: location a [m], mass m [kg], restitution e, particle velocity v_m [m/s].
-    state : ndarray, shape (S, 2, n)
-        Pre-impact modal displacement and velocity (q, qdot); S = N, or S = 0 for a
-        beam at rest before every strike.
-    rtol : float
-        Peak-search relative tolerance.
-    duration : float
-        Window after impact [s].
-    want : ndarray of bool, shape (2,)
-        Peak searches to run: (tip deflection, root moment).
-    out : ndarray, shape (N_COLUMNS, N)
-        Written: beam velocity, particle velocity, impulse, energy (at the end of the
-        impact), max |tip|, its time since impact, max |root moment|, its time (peaks left
-        NaN when not wanted), contact duration (0 for the rigid impact).
-    modal : ndarray, shape (K, 2, n)
-        Written when K = N: modal initial conditions (eta0, etadot0) of the free response
-        after impact, referred to the impact instant (for the contact and pulse models,
-        the free response after the impact phase extended back to its start).
-    """
-    n = vectors.shape[0]
-    count = strikes.shape[1]
-    omega = model[0]
-    hub = model[1]
-    length = model[2]
-    rigid = model[3]
-    tables, grid, rot, half, split = peak_tables(spec, duration)
-    blocks = (count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK
-    for blk in prange(blocks):
-        # Buffers allocated once per block: allocation inside the strike loop would make
-        # the threads contend for the allocator.
-        work = _workspace(n, tables)
-        own = table_buffers(n)
-        buf = np.empty((7, n))
-        phi, p, eta0, etadot0, a, b, mq = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6]
-        after = np.empty((2, n))
-        back = np.empty((2, n))
-        phase_max = np.zeros((2, 2))
-        for i in range(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK)):
-            location = strikes[0, i]
-            eval_phi_at(table, location / length, phi)
-            # p = V^T phi(a): modal impulse direction; G = |p|^2 since M^-1 = V V^T.
-            _transpose_times(vectors, phi, p)
-            inverse_mass = 0.0
-            for k in range(n):
-                inverse_mass += p[k] * p[k]
-            v_rigid = rigid * omega * (hub + location)
-            approach = v_rigid
-            if state.shape[0] > 0:
-                # eta = V^T M q: modal coordinates of the pre-impact state.
-                _times(mass_matrix, state[i, 0], mq)
-                _transpose_times(vectors, mq, eta0)
-                _times(mass_matrix, state[i, 1], mq)
-                _transpose_times(vectors, mq, etadot0)
-                for k in range(n):
-                    approach += phi[k] * state[i, 1, k]
-            else:
-                eta0[:] = 0.0
-                etadot0[:] = 0.0
-            t_end, dv, impulse, _ = impact_phase(
-                impact, spec, p, inverse_mass, strikes[1, i], strikes[2, i],
-                strikes[3, i] - v_rigid, 0.0, eta0, etadot0, coef, duration, after, phase_max)
-            # The free response from t_end, extended back to the start of the impact.
-            advance(spec, after[0], after[1], -t_end, eta0, etadot0)
-            energy = vibration_energy(spec, after[0], after[1])
-            out[COL_BEAM_VELOCITY, i] = approach
-            out[COL_PARTICLE_VELOCITY, i] = strikes[3, i] + dv
-            out[COL_IMPULSE, i] = impulse
-            out[COL_ENERGY, i] = energy
-            out[COL_CONTACT_DURATION, i] = t_end
-            if modal.shape[0] > 0:
-                for k in range(n):
-                    modal[i, 0, k] = eta0[k]
-                    modal[i, 1, k] = etadot0[k]
-            for w in range(2):
-                col = COL_MAX_TIP + 2 * w
-                if not want[w]:
-                    out[col, i] = np.nan
-                    out[col + 1, i] = np.nan
-                    continue
-                peak, tau = window_peak(spec, coef[w], after[0], after[1], t_end, duration,
-                                        rtol, tables, grid, rot, half, split, work, a, b,
-                                        back, own)
-                if phase_max[w, 0] > peak:
-                    peak = phase_max[w, 0]
-                    tau = phase_max[w, 1]
-                out[col, i] = peak
-                out[col + 1, i] = tau

@@ -32,7 +32,7 @@ A particle with ydot >= 0 and y - sum_k R_k exp(-sigma_k t) > 0 has separated fo
 Chatter and sticking. A small e makes the particle bounce ever closer (e = 0 is the limit:
 it is carried). With the restitution model, an impact whose approach speed is below
 CHATTER times the particle's first approach speed, or with e = 0, is plastic and is
-followed by the sticking phase of :mod:`bladestrike.contact` (the beam carrying the
+followed by the sticking phase of :mod:`bladestrike.kernels.contact` (the beam carrying the
 particle as a point mass) until the force on the particle turns tensile.
 
 Simplifications: an event that falls inside another particle's contact phase or pulse
@@ -44,34 +44,27 @@ import math
 import numpy as np
 from numba import prange
 
-from ._jit import kernel, parallel_kernel
-from .contact import sticking_phase
-from .impact import contact_damping, restitution_impulse
-from .kernel import (COL_BEAM_VELOCITY, COL_CONTACT_DURATION, COL_ENERGY, COL_IMPULSE,
-                     COL_MAX_TIP, COL_PARTICLE_VELOCITY, IMPACT_RESTITUTION, N_COLUMNS,
-                     STRIKES_PER_BLOCK, _transpose_times, _workspace, impact_phase,
-                     peak_tables, segment_peak, table_buffers, window_peak)
+from .._jit import kernel, parallel_kernel
+from .batch import STRIKES_PER_BLOCK, approach_speed, copy_state, transpose_times
+from .contact import contact_damping, contact_impact, sticking_phase
 from .free import advance, amplitudes, dot, vibration_energy
+from .layouts import (CODE_CONTACT, CODE_PULSE, CODE_RESTITUTION, CONTACT_SIZE,
+                      CONTACT_STIFFNESS, FOLLOW_ANGLE, FOLLOW_MAX_CONTACTS, FOLLOW_ON,
+                      IMPACT_CODE, IMPACT_CONTACT_FIELDS, IMPACT_PULSE_FIELDS, MODEL_HUB_RADIUS,
+                      MODEL_LENGTH, MODEL_OMEGA, MODEL_RIGID, OUT_BEAM_VELOCITY,
+                      OUT_CONTACT_DURATION, OUT_CONTACTS, OUT_ENERGY, OUT_IMPULSE, OUT_PARTICLE_VELOCITY,
+                      OUT_PEAKS, OUT_STRIKES, OUT_TRUNCATED, PER_BEAM_VELOCITY, PER_CONTACTS,
+                      PER_IMPULSE, PER_PARTICLE_VELOCITY, PULSE_SIZE, STRIKE_ARRIVAL,
+                      STRIKE_LOCATION, STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY)
 from .modes import eval_phi_at
+from .peak import peak_tables, segment_peak, table_buffers, window_peak, workspace
+from .pulse import pulse_impact
+from .restitution import restitution_impact, restitution_impulse
 from .roots import FOUND, GAVE_UP, envelope, first_root, stack_buffer
 
 #: Approach speed, relative to the particle's first, below which a restitution impact is
 #: taken as plastic and followed by sticking.
 CHATTER = 1e-6
-
-# Columns of a realization beyond strike_batch's (rows of ``out``).
-COL_CONTACTS = N_COLUMNS
-COL_STRIKES = N_COLUMNS + 1
-COL_TRUNCATED = N_COLUMNS + 2
-N_SEQUENCE_COLUMNS = N_COLUMNS + 3
-
-# Columns of the per-strike table (rows of ``per_strike``).
-STRIKE_BEAM_VELOCITY = 0
-STRIKE_IMPULSE = 1
-STRIKE_PARTICLE_VELOCITY = 2
-STRIKE_CONTACTS = 3
-N_STRIKE_COLUMNS = 4
-
 
 @kernel
 def _separated(amps, rates, y, v):
@@ -88,6 +81,71 @@ def _deflection(spec, p, eta, etadot, a, b, amps):
         amps[k] = complex(a[k], -b[k])
 
 
+@kernel
+def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap, eta, etadot,
+                 coef, horizon, after, maxima):
+    """One impact of a particle on the beam in its current state, by the chosen model.
+
+    Parameters
+    ----------
+    impact : ndarray, shape (IMPACT_SIZE,)
+        Impact model: its code and parameters (:mod:`bladestrike.kernels.layouts`).
+    spec : ndarray, shape (3, n)
+        Modal spectrum.
+    p : ndarray, shape (n,)
+        V^T phi(a) at the impact point; ``inverse_mass`` = |p|^2 [1/kg].
+    mass, restitution : float
+        Particle mass [kg] and coefficient of restitution.
+    ydot : float
+        Particle velocity relative to the rigid motion of the point [m/s]; the approach
+        speed is p . eta' - ydot.
+    overlap : float
+        Penetration of the contact model's spring at the start [m] (0 at a first touch; > 0
+        when a contact its dashpot ended resumes before the gap opened: then the contact
+        starts without approach speed).
+    eta, etadot : ndarray, shape (n,)
+        Modal state at the start of the impact.
+    coef : ndarray, shape (2, n)
+        Output coefficients (tip deflection, root moment).
+    horizon : float
+        Longest impact phase followed [s].
+    after : ndarray, shape (2, n)
+        Written: modal state at the end of the impact phase.
+    maxima : ndarray, shape (2, 2)
+        Written: (max |output|, time since the start) during the phase (0 when instantaneous).
+
+    Returns
+    -------
+    duration : float
+        Impact phase [s] (0 for the rigid impact, or when the point does not approach).
+    dv : float
+        Change of the particle's velocity [m/s].
+    impulse : float
+        Impulse on the particle [N s].
+    gap : float
+        The gap y - p . eta at the end of the phase [m] (0 but for the contact model, whose
+        dashpot can end the contact at a penetration, a negative gap).
+    """
+    code = int(impact[IMPACT_CODE])
+    copy_state(eta, etadot, after)
+    relative = approach_speed(p, etadot, ydot)
+    maxima[:, :] = 0.0
+    if not (relative > 0.0 or (code == CODE_CONTACT and overlap > 0.0)):
+        return 0.0, 0.0, 0.0, 0.0
+    if code == CODE_CONTACT:
+        contact = impact[IMPACT_CONTACT_FIELDS:IMPACT_CONTACT_FIELDS + CONTACT_SIZE]
+        end, dv, impulse, gap = contact_impact(contact, spec, p, mass, restitution, overlap,
+                                               ydot, eta, etadot, coef, horizon, after, maxima)
+        return end, dv, impulse, gap
+    if code == CODE_PULSE:
+        pulse = impact[IMPACT_PULSE_FIELDS:IMPACT_PULSE_FIELDS + PULSE_SIZE]
+        end, dv, impulse = pulse_impact(pulse, spec, p, mass, restitution, relative, eta,
+                                        etadot, coef, horizon, after, maxima)
+        return end, dv, impulse, 0.0
+    dv, impulse = restitution_impact(p, inverse_mass, mass, restitution, relative, after)
+    return 0.0, dv, impulse, 0.0
+
+
 @parallel_kernel
 def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, starts, rtol,
                    duration, want, out, per_strike, times, final):
@@ -95,14 +153,13 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
 
     Parameters
     ----------
-    model : ndarray, shape (4,)
-        (omega [rad/s], hub radius [m], length [m], rigid factor), as in
-        :func:`bladestrike.kernel.strike_batch`.
-    impact : ndarray, shape (6,)
-        Impact model, as in :func:`bladestrike.kernel.strike_batch`.
-    follow : ndarray, shape (3,)
-        (re-contact on (1) or off (0), rotation angle [rad] for which a particle is
-        followed after its first impact, largest number of contacts per particle).
+    model : ndarray, shape (MODEL_SIZE,)
+        The rotating beam (:mod:`bladestrike.kernels.layouts`).
+    impact : ndarray, shape (IMPACT_SIZE,)
+        Impact model: its code and parameters.
+    follow : ndarray, shape (FOLLOW_SIZE,)
+        Re-contact on or off, the rotation angle [rad] for which a particle is followed
+        after its first impact, the largest number of contacts per particle.
     vectors : ndarray, shape (n, n)
         M-orthonormal rotating modes V.
     table : ndarray, shape (4, n)
@@ -111,9 +168,9 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         Modal spectrum.
     coef : ndarray, shape (2, n)
         Output coefficients: tip deflection, root moment.
-    strikes : ndarray, shape (5, S)
-        Rows: arrival time in the window [s], location [m], mass [kg], restitution,
-        particle velocity [m/s]; the strikes of realization r are the columns
+    strikes : ndarray, shape (SEQUENCE_STRIKE_ROWS, S)
+        Rows STRIKE_* (location, mass, restitution, particle velocity, arrival time in the
+        window [s]); the strikes of realization r are the columns
         starts[r] .. starts[r + 1] - 1, in arrival order.
     starts : ndarray of int, shape (R + 1,)
     rtol : float
@@ -122,13 +179,13 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
         Window [s].
     want : ndarray of bool, shape (2,)
         Peak searches to run (tip deflection, root moment).
-    out : ndarray, shape (N_SEQUENCE_COLUMNS, R)
+    out : ndarray, shape (OUT_ROWS, R)
         Written per realization: the first strike's beam velocity and final particle
         velocity, the total impulse, the vibration energy after the last impact, the
         maxima over the window and their times (from 0), the total contact time, the
         number of contacts and of strikes, and 1 when a particle was dropped (angle or
         contact cap) without having separated for good.
-    per_strike : ndarray, shape (N_STRIKE_COLUMNS, S)
+    per_strike : ndarray, shape (PER_ROWS, S)
         Written per strike: beam velocity at arrival, total impulse, final particle
         velocity, contacts.
     times : ndarray, shape (R, C)
@@ -140,14 +197,15 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
     """
     n = vectors.shape[0]
     count = starts.shape[0] - 1
-    omega = model[0]
-    hub = model[1]
-    length = model[2]
-    rigid = model[3]
-    recontact = follow[0] > 0.0
-    angle = follow[1]
-    cap = int(follow[2])
-    stick_ok = recontact and int(impact[0]) == IMPACT_RESTITUTION
+    omega = model[MODEL_OMEGA]
+    hub = model[MODEL_HUB_RADIUS]
+    length = model[MODEL_LENGTH]
+    rigid = model[MODEL_RIGID]
+    recontact = follow[FOLLOW_ON] > 0.0
+    angle = follow[FOLLOW_ANGLE]
+    cap = int(follow[FOLLOW_MAX_CONTACTS])
+    stick_ok = recontact and int(impact[IMPACT_CODE]) == CODE_RESTITUTION
+    stiffness = impact[IMPACT_CONTACT_FIELDS + CONTACT_STIFFNESS]
     most = 0
     for r in range(count):
         most = max(most, starts[r + 1] - starts[r])
@@ -156,7 +214,7 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
     for blk in prange(blocks):
         # Buffers allocated once per block of realizations (allocation inside the loop
         # would make the threads contend for the allocator).
-        work = _workspace(n, tables)
+        work = workspace(n, tables)
         own = table_buffers(n)
         stack = stack_buffer()
         buf = np.empty((5, n))
@@ -203,7 +261,7 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
             while True:
                 horizon = duration
                 if nxt < j1:
-                    horizon = min(duration, max(t, strikes[0, nxt]))
+                    horizon = min(duration, max(t, strikes[STRIKE_ARRIVAL, nxt]))
                 # The earliest re-contact before the next arrival (or the opening of a gap
                 # left closed by the contact dashpot).
                 t_event = horizon
@@ -276,21 +334,21 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                 else:
                     # The next strike arrives.
                     q = nxt - j0
-                    location = strikes[1, nxt]
+                    location = strikes[STRIKE_LOCATION, nxt]
                     eval_phi_at(table, location / length, phi)
-                    _transpose_times(vectors, phi, pvec[q])
+                    transpose_times(vectors, phi, pvec[q])
                     inv_mass[q] = 0.0
                     for k in range(n):
                         inv_mass[q] += pvec[q, k] * pvec[q, k]
                     y[q] = dot(pvec[q], eta)
-                    v[q] = strikes[4, nxt] - rigid * omega * (hub + location)
+                    v[q] = strikes[STRIKE_VELOCITY, nxt] - rigid * omega * (hub + location)
                     first[q] = -1.0
                     limit[q] = math.inf if omega == 0.0 else t + angle / omega
-                    per_strike[STRIKE_BEAM_VELOCITY, nxt] = dot(pvec[q], etadot) - v[q] \
-                        + strikes[4, nxt]
-                    per_strike[STRIKE_IMPULSE, nxt] = 0.0
-                    per_strike[STRIKE_CONTACTS, nxt] = 0.0
-                    per_strike[STRIKE_PARTICLE_VELOCITY, nxt] = strikes[4, nxt]
+                    per_strike[PER_BEAM_VELOCITY, nxt] = dot(pvec[q], etadot) - v[q] \
+                        + strikes[STRIKE_VELOCITY, nxt]
+                    per_strike[PER_IMPULSE, nxt] = 0.0
+                    per_strike[PER_CONTACTS, nxt] = 0.0
+                    per_strike[PER_PARTICLE_VELOCITY, nxt] = strikes[STRIKE_VELOCITY, nxt]
                     nxt += 1
                 i = j0 + q
                 p = pvec[q]
@@ -309,14 +367,14 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                         break
                     continue
                 active[q] = recontact
-                if per_strike[STRIKE_CONTACTS, i] >= cap:
+                if per_strike[PER_CONTACTS, i] >= cap:
                     active[q] = False
                     truncated = True
                     continue
                 if first[q] < 0.0:
                     first[q] = relative
-                mass = strikes[2, i]
-                e = strikes[3, i]
+                mass = strikes[STRIKE_MASS, i]
+                e = strikes[STRIKE_RESTITUTION, i]
                 if recontact:
                     end = min(duration, limit[q]) - t
                 else:
@@ -340,13 +398,13 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                     v[q] += dv
                     overlapping[q] = gap < 0.0
                     if overlapping[q]:
-                        ck[q] = contact_damping(e, impact[1], mass) / impact[1]
+                        ck[q] = contact_damping(e, stiffness, mass) / stiffness
                 if recorded < times.shape[1]:
                     times[r, recorded] = t
                     recorded += 1
                 contacts += 1
-                per_strike[STRIKE_CONTACTS, i] += 1.0
-                per_strike[STRIKE_IMPULSE, i] += impulse
+                per_strike[PER_CONTACTS, i] += 1.0
+                per_strike[PER_IMPULSE, i] += impulse
                 impulse_total += impulse
                 for w in range(2):
                     if want[w] and phase_max[w, 0] > best[w, 0]:
@@ -360,22 +418,22 @@ def sequence_batch(model, impact, follow, vectors, table, spec, coef, strikes, s
                 t += phase
                 contact_time += phase
                 energy = vibration_energy(spec, eta, etadot)
-                per_strike[STRIKE_PARTICLE_VELOCITY, i] = \
-                    v[q] + rigid * omega * (hub + strikes[1, i])
-            out[COL_BEAM_VELOCITY, r] = np.nan
-            out[COL_PARTICLE_VELOCITY, r] = np.nan
+                per_strike[PER_PARTICLE_VELOCITY, i] = \
+                    v[q] + rigid * omega * (hub + strikes[STRIKE_LOCATION, i])
+            out[OUT_BEAM_VELOCITY, r] = np.nan
+            out[OUT_PARTICLE_VELOCITY, r] = np.nan
             if j1 > j0:
-                out[COL_BEAM_VELOCITY, r] = per_strike[STRIKE_BEAM_VELOCITY, j0]
-                out[COL_PARTICLE_VELOCITY, r] = per_strike[STRIKE_PARTICLE_VELOCITY, j0]
-            out[COL_IMPULSE, r] = impulse_total
-            out[COL_ENERGY, r] = energy
+                out[OUT_BEAM_VELOCITY, r] = per_strike[PER_BEAM_VELOCITY, j0]
+                out[OUT_PARTICLE_VELOCITY, r] = per_strike[PER_PARTICLE_VELOCITY, j0]
+            out[OUT_IMPULSE, r] = impulse_total
+            out[OUT_ENERGY, r] = energy
             for w in range(2):
-                out[COL_MAX_TIP + 2 * w, r] = best[w, 0] if want[w] else np.nan
-                out[COL_MAX_TIP + 2 * w + 1, r] = best[w, 1] if want[w] else np.nan
-            out[COL_CONTACT_DURATION, r] = contact_time
-            out[COL_CONTACTS, r] = contacts
-            out[COL_STRIKES, r] = j1 - j0
-            out[COL_TRUNCATED, r] = 1.0 if truncated else 0.0
+                out[OUT_PEAKS + 2 * w, r] = best[w, 0] if want[w] else np.nan
+                out[OUT_PEAKS + 2 * w + 1, r] = best[w, 1] if want[w] else np.nan
+            out[OUT_CONTACT_DURATION, r] = contact_time
+            out[OUT_CONTACTS, r] = contacts
+            out[OUT_STRIKES, r] = j1 - j0
+            out[OUT_TRUNCATED, r] = 1.0 if truncated else 0.0
             if final.shape[0] > 0:
                 final[r, 0] = eta
                 final[r, 1] = etadot

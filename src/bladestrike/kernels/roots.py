@@ -3,8 +3,8 @@
     g(s) = y0 + v s - u(s),    u(s) = Re sum_j C_j exp(r_j s),    Re r_j <= 0 (decaying),
 
 on [0, horizon]: the gap between a flying particle and the beam's impact point (the
-re-contacts of :mod:`bladestrike.sequence`), or the contact force of a contact or sticking
-phase (y0 = v = 0, C = -force coefficients: :mod:`bladestrike.contact`).
+re-contacts of :mod:`bladestrike.kernels.sequence`), or the contact force of a contact or sticking
+phase (y0 = v = 0, C = -force coefficients: :mod:`bladestrike.kernels.contact`).
 
 Method. For s >= 0, |u^(m)(s)| <= U_m = sum_j |C_j| |r_j|^m max(1, exp(Re r_j horizon)).
 On an interval [s0, s0 + d] Taylor's theorem at s0 gives
@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from ._jit import kernel
+from .._jit import kernel
 
 #: Grid intervals per period of the fastest exponential.
 PER_PERIOD = 8

@@ -14,7 +14,7 @@ from eta, eta' of the pre-impact state, y = p . eta (contact starts at delta = 0
 y' = v_m - v_rigid; sigma_k = zeta_k Omega_k is the modal damping (0 in the paper). The
 dashpot is set from the requested e as c = 2 zeta sqrt(k_c m), with zeta the damping ratio
 whose rigid-wall restitution (force criterion) is e
-(:func:`bladestrike.impact.contact_damping_ratio`): e is the particle's coefficient of
+(:func:`bladestrike.kernels.contact.contact_damping_ratio`): e is the particle's coefficient of
 restitution against a rigid target, and what the flexible beam gives back is the result.
 
 Sticking. A particle carried by the beam (the limit of a plastic impact, e = 0, and of a
@@ -32,20 +32,25 @@ N = n + 1) in contact and z = (eta, eta') (N = n) when sticking; A = W diag(s) W
 beta = W^-1 z(0), and every linear quantity (the force, the
 tip deflection, the root moment) is Re sum_j g_j exp(s_j t).
 
-End of a phase: the first t > 0 where F = 0, certified by :func:`bladestrike.roots.first_root`
+End of a phase: the first t > 0 where F = 0, certified by :func:`bladestrike.kernels.roots.first_root`
 (a narrow dip of F below zero is found too: a stiff, heavily damped contact has them). The
 state there gives the beam's free response afterwards; the impulse is J = m (y'(t_e) -
 y'(0)). The maxima of the outputs during the phase are taken on a grid of
 SAMPLES_PER_PERIOD steps per period of the fastest phase mode (max |s_j|) and refined
 by Newton on y' = 0 from the best sample (the free phase after it has the certified search
-of :mod:`bladestrike.kernel`).
+of :mod:`bladestrike.kernels.peak`).
 """
 
 import math
 
 import numpy as np
 
-from ._jit import kernel
+from numba import prange
+
+from .._jit import kernel, parallel_kernel
+from .batch import approach_speed, copy_state, finish_impact
+from .free import dot
+from .layouts import CONTACT_STIFFNESS, STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY
 from .roots import exp_sum, first_root, stack_buffer
 
 #: Grid steps per period of the fastest contact-phase mode.
@@ -54,6 +59,75 @@ SAMPLES_PER_PERIOD = 16
 REANCHOR = 256
 #: Newton iterations polishing a contact-phase maximum.
 NEWTON_STEPS = 12
+
+
+@kernel
+def kelvin_voigt_restitution(zeta):
+    """Coefficient of restitution of a mass on a spring and dashpot against a rigid wall.
+
+    m x'' + c x' + k x = 0 from x = 0, x' = v; the contact ends when the force k x + c x'
+    returns to zero (it is never tensile), at time t_e, and then e = exp(-beta t_e) with
+    beta = zeta omega_0 (the velocity there is exactly -v exp(-beta t_e)). This is the
+    force criterion of Schwager & Poeschel, Granular Matter 9 (2007) 465-469:
+
+        zeta < 1:  omega_d t_e = atan2(2 zeta w, zeta^2 - w^2),  w = sqrt(1 - zeta^2)
+        zeta = 1:  omega_0 t_e = 2
+        zeta > 1:  W omega_0 t_e = ln((zeta + W) / (zeta - W)),  W = sqrt(zeta^2 - 1)
+
+    Parameters
+    ----------
+    zeta : float
+        Damping ratio c / (2 sqrt(k m)), >= 0.
+
+    Returns
+    -------
+    float
+        e in (0, 1]; e(0) = 1, e(1) = exp(-2), decreasing.
+    """
+    if zeta <= 0.0:
+        return 1.0
+    if zeta < 1.0:
+        w = math.sqrt(1.0 - zeta * zeta)
+        # pi - atan2(y, -x) = atan2(y, x) for y > 0: no cancellation as w -> 0.
+        return math.exp(-zeta / w * math.atan2(2.0 * zeta * w, zeta * zeta - w * w))
+    if zeta == 1.0:
+        return math.exp(-2.0)
+    big = math.sqrt(zeta * zeta - 1.0)
+    # ln((zeta + W) / (zeta - W)) = 2 ln(zeta + W) (as (zeta + W)(zeta - W) = 1), written
+    # with log1p so that W -> 0 loses no digits.
+    return math.exp(-zeta / big * 2.0 * math.log1p(zeta - 1.0 + big))
+
+
+@kernel
+def contact_damping(restitution, stiffness, mass):
+    """Dashpot c = 2 zeta sqrt(k_c m) [N s/m] of the contact model, zeta from
+    :func:`contact_damping_ratio` (restitution e, stiffness k_c [N/m], mass m [kg])."""
+    return 2.0 * contact_damping_ratio(restitution) * math.sqrt(stiffness * mass)
+
+
+@kernel
+def contact_damping_ratio(restitution):
+    """Damping ratio zeta whose rigid-wall restitution is ``restitution`` (inverse of
+    :func:`kelvin_voigt_restitution`, by bisection on log(zeta) to round-off).
+
+    Parameters
+    ----------
+    restitution : float
+        e in [CONTACT_MIN_RESTITUTION, 1] (:data:`bladestrike.validation.CONTACT_MIN_RESTITUTION`).
+    """
+    if restitution >= 1.0:
+        return 0.0
+    lo = -30.0                       # zeta = e^-30: e = 1 - O(1e-13)
+    hi = 10.0                        # zeta = e^10: e ~ 1e-9
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if kelvin_voigt_restitution(math.exp(mid)) > restitution:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-15:
+            break
+    return math.exp(0.5 * (lo + hi))
 
 
 @kernel
@@ -75,7 +149,7 @@ def contact_matrix(spec, p, mass, stiffness, damping):
     Parameters
     ----------
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernel.spectrum`): Omega_k [rad/s], sigma_k [1/s].
+        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`): Omega_k [rad/s], sigma_k [1/s].
     p : ndarray, shape (n,)
         Modal values at the contact point, V^T phi(a) [1].
     mass : float
@@ -225,7 +299,7 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, par
                 acc += rows[r, k] * w[k, j]
             coefs[r, j] = acc * beta[j]
     outs = coefs[1:]
-    # The end: the first zero of the force (certified, :mod:`bladestrike.roots`), or the
+    # The end: the first zero of the force (certified, :mod:`bladestrike.kernels.roots`), or the
     # horizon; F = -Re sum (-g_j) exp(s_j t).
     _, end = first_root(-coefs[0], s, 0.0, 0.0, horizon, stack_buffer())
     h = 2.0 * math.pi / (SAMPLES_PER_PERIOD * fastest)
@@ -350,3 +424,42 @@ def sticking_phase(spec, p, mass, eta0, etadot0, coef, horizon, state_out, maxim
     """
     return _phase(spec, p, mass, 0.0, 0.0, eta0, etadot0, 0.0, 0.0, False, coef, horizon,
                   state_out, maxima)
+
+
+@kernel
+def contact_impact(contact, spec, p, mass, restitution, overlap, ydot, eta0, etadot0, coef,
+                   horizon, after, maxima):
+    """One contact of the particle (relative velocity ydot [m/s], spring pre-compressed by
+    ``overlap`` [m]) with the beam in the state (eta0, eta0').
+
+    ``contact`` is a contact parameter array (:mod:`bladestrike.kernels.layouts`); ``after``
+    and ``maxima`` are written as by :func:`contact_phase`. Returns (the duration of the
+    contact [s], the change of the particle's velocity [m/s], the impulse [N s], the gap
+    y - p . eta at its end [m]: negative when the dashpot ended it at a penetration).
+    """
+    stiffness = contact[CONTACT_STIFFNESS]
+    end, ydot_end, y_end = contact_phase(
+        spec, p, mass, stiffness, contact_damping(restitution, stiffness, mass), eta0, etadot0,
+        overlap, ydot, coef, horizon, after, maxima)
+    return end, ydot_end - ydot, mass * (ydot_end - ydot), y_end - dot(p, after[0])
+
+
+@parallel_kernel
+def contact_batch(contact, spec, coef, horizon, strikes, p, inverse_mass, ydot, before, after,
+                  phase_max, out):
+    """Impact stage of a strike batch with the contact model.
+
+    As :func:`bladestrike.kernels.pulse.pulse_batch`, with the contact parameters
+    ``contact`` and the maxima during the contact phase.
+    """
+    for i in prange(strikes.shape[1]):
+        copy_state(before[i, 0], before[i, 1], after[i])
+        phase_max[i, :, :] = 0.0
+        end, dv, impulse = 0.0, 0.0, 0.0
+        if approach_speed(p[i], before[i, 1], ydot[i]) > 0.0:
+            end, dv, impulse, _ = contact_impact(
+                contact, spec, p[i], strikes[STRIKE_MASS, i], strikes[STRIKE_RESTITUTION, i],
+                0.0, ydot[i], before[i, 0], before[i, 1], coef, horizon, after[i],
+                phase_max[i])
+        finish_impact(out, i, strikes[STRIKE_VELOCITY, i] + dv, impulse, end)
+

@@ -23,11 +23,11 @@ def _fsspec(url, error):
     try:
         import fsspec
     except ImportError:
-        raise ValueError(f"--out {url}: not a directory pyarrow can open: {error}") from None
+        raise ValueError(f"out {url}: not a directory pyarrow can open: {error}") from None
     try:
         filesystem, root = fsspec.core.url_to_fs(url)
     except (ValueError, ImportError, OSError) as exc:
-        raise ValueError(f"--out {url}: neither pyarrow nor fsspec can open it: {exc}") \
+        raise ValueError(f"out {url}: neither pyarrow nor fsspec can open it: {exc}") \
             from None
     return fs.PyFileSystem(fs.FSSpecHandler(filesystem)), root
 

@@ -32,22 +32,21 @@ porosity, as reviewed by Heimbs 2011), l = 2 (2 m / (pi rho_b))^(1/3).
 The maxima of the outputs during the pulse are taken on a grid of SAMPLES_PER_PERIOD steps per
 period of the fastest of the modes and the pulse, and refined by golden-section search
 around the best sample (the free phase after it has the certified search of
-:mod:`bladestrike.kernel`).
+:mod:`bladestrike.kernels.peak`).
 """
 
 import math
 
 import numpy as np
 
-from ._jit import kernel
-from .free import free_mode
-from .validation import PULSE_SHAPES
+from numba import prange
 
-#: Kernel code of the rectangular pulse (the other code is the half-sine).
-_RECT = PULSE_SHAPES.index("rect")
-#: Substitute-bird density [kg/m^3] and length-to-diameter ratio (Heimbs 2011).
-BIRD_DENSITY = 950.0
-BIRD_ASPECT = 2.0
+from .._jit import kernel, parallel_kernel
+from .batch import approach_speed, copy_state, finish_impact
+from .free import free_mode
+from .layouts import (PULSE_ASPECT, PULSE_DENSITY, PULSE_DURATION, PULSE_RECT, PULSE_SHAPE,
+                      STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY)
+
 #: Grid steps per period of the fastest of the modes and the pulse.
 SAMPLES_PER_PERIOD = 16
 #: Golden-section steps refining a maximum within one grid step either side.
@@ -73,7 +72,7 @@ def pulse_width(duration, mass, density, aspect, relative):
 @kernel
 def _peak_force(shape, impulse, width):
     # The pulse's largest force [N]: J / T (rect) or pi J / (2 T) (half-sine).
-    if shape == _RECT:
+    if shape == PULSE_RECT:
         return impulse / width
     return 0.5 * math.pi * impulse / width
 
@@ -93,7 +92,7 @@ def _mode_response(shape, sigma, omega, width, force, t):
     # Forced displacement and velocity per unit -p of one mode at time t in [0, T].
     s = complex(-sigma, omega)
     est = np.exp(s * t)
-    if shape == _RECT:
+    if shape == PULSE_RECT:
         return force * (t * _expm1_over(s * t)).imag / omega, force * est.imag / omega
     w = math.pi / width
     integral = t * est * (_expm1_over(complex(sigma, w - omega) * t)
@@ -120,11 +119,11 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
     Parameters
     ----------
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernel.spectrum`).
+        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`).
     p : ndarray, shape (n,)
         Modal values at the impact point, V^T phi(a).
     shape : int
-        0 rect, 1 half-sine.
+        PULSE_RECT or PULSE_HALF_SINE (:mod:`bladestrike.kernels.layouts`).
     width : float
         Pulse duration T [s], > 0.
     impulse : float
@@ -199,4 +198,43 @@ def pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, tau, out):
     for o in range(coef.shape[0]):
         for t in range(tau.shape[0]):
             out[o, t] = _output(spec, p, eta0, etadot0, shape, width, force, coef[o], tau[t])
+
+
+@kernel
+def pulse_impact(pulse, spec, p, mass, restitution, relative, eta0, etadot0, coef, horizon,
+                 after, maxima):
+    """One soft-body strike of approach speed ``relative`` > 0 [m/s] from (eta0, eta0').
+
+    ``pulse`` is a pulse parameter array (:mod:`bladestrike.kernels.layouts`); ``after`` and
+    ``maxima`` are written as by :func:`pulse_phase`. Returns (the end of the pulse [s],
+    the change of the particle's velocity [m/s], the impulse [N s]).
+    """
+    impulse = mass * (1.0 + restitution) * relative
+    width = pulse_width(pulse[PULSE_DURATION], mass, pulse[PULSE_DENSITY], pulse[PULSE_ASPECT],
+                        relative)
+    end = pulse_phase(spec, p, int(pulse[PULSE_SHAPE]), width, impulse, eta0, etadot0, coef,
+                      horizon, after, maxima)
+    return end, (1.0 + restitution) * relative, impulse
+
+
+@parallel_kernel
+def pulse_batch(pulse, spec, coef, horizon, strikes, p, inverse_mass, ydot, before, after,
+                phase_max, out):
+    """Impact stage of a strike batch with the pulse model.
+
+    As :func:`bladestrike.kernels.restitution.restitution_batch`, with the pulse parameters
+    ``pulse``, the modal spectrum ``spec``, the output coefficients ``coef`` (2, n), the
+    horizon [s] to which a pulse is followed, and ``phase_max`` (N, 2, 2) written with the
+    maxima during the pulse.
+    """
+    for i in prange(strikes.shape[1]):
+        copy_state(before[i, 0], before[i, 1], after[i])
+        phase_max[i, :, :] = 0.0
+        relative = approach_speed(p[i], before[i, 1], ydot[i])
+        end, dv, impulse = 0.0, 0.0, 0.0
+        if relative > 0.0:
+            end, dv, impulse = pulse_impact(
+                pulse, spec, p[i], strikes[STRIKE_MASS, i], strikes[STRIKE_RESTITUTION, i],
+                relative, before[i, 0], before[i, 1], coef, horizon, after[i], phase_max[i])
+        finish_impact(out, i, strikes[STRIKE_VELOCITY, i] + dv, impulse, end)
 

@@ -1,0 +1,17 @@
+"""Campaigns: scene -> seeded samples -> kernels -> Parquet chunks, resumable.
+
+    rows         a campaign's rows: the seeded strikes and their requested outputs
+    parquet      the Parquet schema, chunks written atomically, manifest and readers
+    run          the runner: validation, resume, local writer thread or Dask tasks
+    distributed  chunks as tasks on a Dask cluster
+    store        campaign directories: local paths or pyarrow.fs / fsspec URLs
+
+Data flows one way: rows <- parquet <- run, and distributed (called by run) uses parquet.
+"""
+
+from .parquet import is_complete, is_sequence, read_campaign, read_strikes
+from .rows import compute_rows
+from .run import DEFAULT_CHUNK, run_campaign
+
+__all__ = ["run_campaign", "read_campaign", "read_strikes", "compute_rows", "is_complete",
+           "is_sequence", "DEFAULT_CHUNK"]

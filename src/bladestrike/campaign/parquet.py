@@ -1,0 +1,195 @@
+"""A campaign directory's files: the Parquet schema, chunks written atomically, readers.
+
+Layout (a Parquet dataset; pyarrow and pandas ignore ``_`` files):
+
+    _campaign.json                manifest: scene digest, seed, strikes, chunk size, columns
+    part-000000.parquet           rows [0, K)
+    part-000001.parquet           rows [K, 2K) ...
+    _strikes-part-000000.parquet  the per-strike table of a sequence campaign (optional)
+    _SUCCESS                      written when every chunk exists
+
+Every column's dtype, unit and meaning come from :mod:`bladestrike.outputs`; the scene,
+seed, version and modal model are in each file's metadata. A chunk is written under a
+temporary name and moved to its final one (:mod:`.store`), the per-strike table first, so a
+chunk whose main file exists is whole.
+"""
+
+import json
+
+import numpy as np
+
+from .. import __version__
+from ..outputs import COLUMNS, INPUT_COLUMNS, STRIKE_COLUMNS
+from .rows import _solution, compute_rows
+from .store import Store
+
+MANIFEST = "_campaign.json"
+SUCCESS = "_SUCCESS"
+
+
+def chunk_name(index):
+    """File name of chunk ``index``."""
+    return f"part-{index:06d}.parquet"
+
+
+def chunk_name_strikes(index):
+    """Per-strike table of chunk ``index`` (``_`` keeps it out of the Parquet dataset)."""
+    return f"_strikes-{chunk_name(index)}"
+
+
+def chunk_rows(index, chunk_size, strikes):
+    return min(chunk_size, strikes - index * chunk_size)
+
+
+def _fields(columns, names):
+    import pyarrow as pa
+
+    return [pa.field(name, pa.from_numpy_dtype(np.dtype(columns[name].dtype)), nullable=False,
+                     metadata={"unit": columns[name].unit,
+                               "description": columns[name].description})
+            for name in names]
+
+
+def strike_schema():
+    """The Parquet schema of a sequence campaign's per-strike table."""
+    import pyarrow as pa
+
+    return pa.schema(_fields(STRIKE_COLUMNS, tuple(STRIKE_COLUMNS)))
+
+
+def arrow_schema(scene, seed, strikes):
+    """The Parquet schema: every column with its dtype, unit and meaning, plus provenance."""
+    import pyarrow as pa
+
+    fields = _fields(COLUMNS, INPUT_COLUMNS + scene.columns)
+    omega = scene.distributions["omega"]
+    modal = {"modes": scene.modes, "direction": scene.direction, **scene.impact.describe(),
+             "omega": omega.describe(), "damping": list(scene.damping)}
+    if scene.sequence:
+        modal["recontact"] = None if scene.recontact is None else {
+            "angle": scene.recontact.angle, "max_contacts": scene.recontact.max_contacts}
+        modal["flock"] = None if scene.flock is None else scene.flock.describe()
+    if omega.is_constant:
+        modal["frequencies_hz"] = _solution(scene, omega.p["value"]).frequencies_hz.tolist()
+    meta = {"bladestrike.version": __version__, "bladestrike.scene": scene.text,
+            "bladestrike.seed": str(seed), "bladestrike.strikes": str(strikes),
+            "bladestrike.modal_model": json.dumps(modal)}
+    return pa.schema(fields, metadata=meta)
+
+
+def strike_schema():
+    """The Parquet schema of a sequence campaign's per-strike table."""
+    import pyarrow as pa
+
+    return pa.schema(_fields(STRIKE_COLUMNS, tuple(STRIKE_COLUMNS)))
+
+
+def arrow_schema(scene, seed, strikes):
+    """The Parquet schema: every column with its dtype, unit and meaning, plus provenance."""
+    import pyarrow as pa
+
+    fields = _fields(COLUMNS, INPUT_COLUMNS + scene.columns)
+    omega = scene.distributions["omega"]
+    modal = {"modes": scene.modes, "direction": scene.direction, **scene.impact.describe(),
+             "omega": omega.describe(), "damping": list(scene.damping)}
+    if scene.sequence:
+        modal["recontact"] = None if scene.recontact is None else {
+            "angle": scene.recontact.angle, "max_contacts": scene.recontact.max_contacts}
+        modal["flock"] = None if scene.flock is None else scene.flock.describe()
+    if omega.is_constant:
+        modal["frequencies_hz"] = _solution(scene, omega.p["value"]).frequencies_hz.tolist()
+    meta = {"bladestrike.version": __version__, "bladestrike.scene": scene.text,
+            "bladestrike.seed": str(seed), "bladestrike.strikes": str(strikes),
+            "bladestrike.modal_model": json.dumps(modal)}
+    return pa.schema(fields, metadata=meta)
+
+
+def chunk_table(scene, seed, strikes, chunk_size, index, schema):
+    """The pyarrow Tables of chunk ``index``: its rows' inputs and requested outputs, and
+    the per-strike table (None unless the scene asks for it)."""
+    import pyarrow as pa
+
+    start = index * chunk_size
+    cols = compute_rows(scene, seed, start, start + chunk_rows(index, chunk_size, strikes))
+    table = pa.Table.from_arrays([_arrow_column(cols[f.name], f.type) for f in schema],
+                                 schema=schema)
+    if "_strikes" not in cols:
+        return table, None
+    per = strike_schema().with_metadata(schema.metadata)
+    return table, pa.Table.from_arrays([_arrow_column(cols["_strikes"][f.name], f.type)
+                                        for f in per], schema=per)
+
+
+def _arrow_column(values, arrow_type):
+    # Zero-copy wrap of a numpy column. (pyarrow.array() would import pandas, a third of a
+    # second of start-up that a campaign does not need.)
+    import pyarrow as pa
+
+    if arrow_type == pa.bool_():
+        # Arrow stores booleans as bits, least significant first.
+        data = np.packbits(np.asarray(values, dtype=bool), bitorder="little")
+        return pa.Array.from_buffers(arrow_type, len(values), [None, pa.py_buffer(data)])
+    data = np.ascontiguousarray(values, dtype=arrow_type.to_pandas_dtype())
+    return pa.Array.from_buffers(arrow_type, len(data), [None, pa.py_buffer(data)])
+
+
+def write_chunk(store, tables, index):
+    """Write chunk ``index`` (the pair of :func:`chunk_table`) atomically; returns its rows.
+
+    The per-strike table is written first: a chunk whose main file exists is complete.
+    """
+    # No dictionary encoding: every value of a Monte Carlo column is distinct, so the
+    # dictionary attempt only costs time (it made writing 3.5x slower) and space. Snappy
+    # writes about 1.6x faster than zstd for 4 % larger files of these random doubles.
+    table, per = tables
+    options = {"compression": "snappy", "use_dictionary": False}
+    if per is not None:
+        store.write_table(per, chunk_name_strikes(index), **options)
+    store.write_table(table, chunk_name(index), **options)
+    return table.num_rows
+
+
+def read_campaign(out):
+    """The rows of a campaign directory (path or URL) as a pandas DataFrame, by strike_id."""
+    import pyarrow as pa
+
+    store = Store(out)
+    names = store.names()
+    if MANIFEST not in names:
+        raise ValueError(f"{out} is not a campaign directory (no {MANIFEST})")
+    files = [n for n in names if n.startswith("part-") and n.endswith(".parquet")]
+    if not files:
+        raise ValueError(f"{out} holds no chunk files yet")
+    df = pa.concat_tables([store.read_table(f) for f in files]).to_pandas()
+    return df.sort_values("strike_id", ignore_index=True)
+
+
+def read_strikes(out):
+    """The per-strike table of a sequence campaign (``strike_table = true``), by strike."""
+    import pyarrow as pa
+
+    store = Store(out)
+    files = [n for n in store.names() if n.startswith("_strikes-part-")]
+    if not files:
+        raise ValueError(f"{out} holds no per-strike table (the scene needs [outputs] "
+                         f"strike_table = true and a sequence campaign)")
+    df = pa.concat_tables([store.read_table(f) for f in files]).to_pandas()
+    return df.sort_values(["strike_id", "strike"], ignore_index=True)
+
+
+def is_sequence(out):
+    """Whether the campaign's rows are realizations of impact sequences (its modal model
+    in the Parquet metadata records re-contact and flock settings)."""
+    import pyarrow.parquet as pq
+
+    store = Store(out)
+    files = [n for n in store.names() if n.startswith("part-") and n.endswith(".parquet")]
+    if not files:
+        return False
+    with store.fs.open_input_file(store.path(files[0])) as f:
+        meta = pq.read_schema(f).metadata or {}
+    return "recontact" in json.loads(meta.get(b"bladestrike.modal_model", b"{}"))
+
+
+def is_complete(out):
+    return Store(out).exists(SUCCESS)

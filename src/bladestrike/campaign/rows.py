@@ -1,0 +1,102 @@
+"""A campaign's rows: the seeded strikes of rows start .. stop - 1 and their outputs.
+
+A row is a strike, or for a sequence scene (:attr:`bladestrike.scene.Scene.sequence`) a
+realization: its strikes (one at the row's time, or a flock drawn by
+:func:`bladestrike.sampling.draw_flock`) go through the sequence kernel, and a scene with
+``strike_table`` also gets the per-strike columns. The rows depend only on the scene, the
+seed and their indices (:mod:`bladestrike.sampling`), so chunking, threads, resume and
+Dask give the same rows.
+"""
+
+import numpy as np
+
+from ..outputs import COLUMNS, INPUT_COLUMNS, STRIKE_COLUMNS
+from ..rotating import rotating_solution
+from ..sampling import draw, draw_flock
+from ..strike import sequence_many, strike_many
+
+
+def _solution(scene, omega):
+    return rotating_solution(scene.beam, scene.modes, float(omega), scene.direction)
+
+
+def _speed_groups(omega):
+    # (speed, row selection) per distinct rotor speed.
+    if not omega.size:
+        return []
+    if np.all(omega == omega[0]):
+        return [(omega[0], slice(None))]
+    speeds, inverse = np.unique(omega, return_inverse=True)
+    return [(w, np.flatnonzero(inverse == g)) for g, w in enumerate(speeds)]
+
+
+def compute_rows(scene, seed, start, stop):
+    """Columns (dict of arrays) of rows ``start .. stop - 1``: inputs and requested outputs.
+
+    A row is a strike, or for a sequence scene (:attr:`Scene.sequence`) a realization; a
+    scene with ``strike_table`` also gets the key ``"_strikes"``: the per-strike columns
+    of :data:`bladestrike.outputs.STRIKE_COLUMNS`.
+    """
+    p = draw(scene.distributions, seed, start, stop)
+    n = stop - start
+    cols = {"strike_id": np.arange(start, stop, dtype=np.int64)}
+    cols.update({k: p[k] for k in INPUT_COLUMNS[1:]})
+    out = {c: np.empty(n, dtype=COLUMNS[c].dtype) for c in scene.columns}
+    if scene.sequence:
+        _sequence_rows(scene, seed, start, stop, p, cols, out)
+        return cols
+    for omega, idx in _speed_groups(p["omega"]):
+        r = strike_many(_solution(scene, omega), p["location"][idx], p["mass"][idx],
+                        p["restitution"][idx], scene.particle_velocity, time=p["time"][idx],
+                        window=scene.window, peak_rtol=scene.peak_rtol, peaks=scene.peaks,
+                        linear_limit=scene.linear_limit, impact=scene.impact,
+                        damping=scene.damping)
+        for c in scene.columns:
+            out[c][idx] = r[c]
+    cols.update(out)
+    return cols
+
+
+def _sequence_rows(scene, seed, start, stop, p, cols, out):
+    # Realizations: their strikes (one at the realization's time, or a flock), the
+    # sequence kernel per rotor speed, and the per-strike table when asked for.
+    n = stop - start
+    if scene.flock is None:
+        starts = np.arange(n + 1, dtype=np.int64)
+        strikes = {"arrival": np.zeros(n), "location": p["location"], "mass": p["mass"],
+                   "restitution": p["restitution"]}
+    else:
+        starts, strikes = draw_flock(scene.flock, scene.distributions, seed, start, stop)
+    counts = np.diff(starts)
+    if scene.flock is not None:
+        # A row's location, mass and restitution are its first strike's (NaN without one).
+        struck = counts > 0
+        for k in ("location", "mass", "restitution"):
+            cols[k] = np.full(n, np.nan)
+            cols[k][struck] = strikes[k][starts[:-1][struck]]
+    owner = np.repeat(np.arange(n), counts)
+    per = {c.name: np.empty(starts[-1], dtype=c.dtype) for c in STRIKE_COLUMNS.values()
+           if c.slot is not None}
+    for omega, idx in _speed_groups(p["omega"]):
+        rows = np.arange(n)[idx]
+        sel = np.flatnonzero(np.isin(owner, rows)) if not isinstance(idx, slice) \
+            else slice(None)
+        sub = np.concatenate([[0], np.cumsum(counts[rows])]).astype(np.int64)
+        r = sequence_many(_solution(scene, omega), sub, strikes["arrival"][sel],
+                          strikes["location"][sel], strikes["mass"][sel],
+                          strikes["restitution"][sel], scene.particle_velocity,
+                          time=p["time"][idx], window=scene.window, peak_rtol=scene.peak_rtol, peaks=scene.peaks,
+                          recontact=scene.recontact, linear_limit=scene.linear_limit,
+                          impact=scene.impact, damping=scene.damping)
+        for c in scene.columns:
+            out[c][idx] = r[c]
+        for k, v in r["per_strike"].items():
+            per[k][sel] = v
+    cols.update(out)
+    if scene.strike_table:
+        cols["_strikes"] = {
+            "strike_id": (owner + start).astype(np.int64),
+            "strike": np.arange(starts[-1], dtype=np.int64) - starts[owner],
+            "time": p["time"][owner] + strikes["arrival"],
+            "location": strikes["location"], "mass": strikes["mass"],
+            "restitution": strikes["restitution"], **per}

@@ -1,0 +1,176 @@
+"""The campaign runner: validate, lay out the directory, compute the missing chunks, write.
+
+``resume=True`` keeps the chunks that exist and computes the missing ones: since a row
+depends only on the seed and its index (:mod:`bladestrike.sampling`), a resumed run ends
+with exactly the rows of an uninterrupted one. Locally, one writer thread compresses and
+writes chunk c while chunk c + 1 is computed; on a Dask cluster each chunk is a task
+(:mod:`.distributed`).
+"""
+
+import json
+import shutil
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+from .. import __version__
+from ..sampling import BLOCK
+from ..scene import seed_value, strike_count
+from .parquet import (MANIFEST, SUCCESS, arrow_schema, chunk_name, chunk_rows, chunk_table,
+                      write_chunk)
+from .store import Store
+
+#: Default strikes per chunk file (a multiple of the random block size).
+DEFAULT_CHUNK = 8 * BLOCK
+
+
+def _progress(total, done, enabled):
+    # Strikes done, strikes/s and time left on a terminal; silent otherwise.
+    from tqdm import tqdm
+
+    # A terminal may report a size of 0 x 0 (tqdm then hides the bar): fall back to 80 x 24.
+    size = shutil.get_terminal_size((80, 24))
+    return tqdm(total=total, initial=done, unit=" strikes", file=sys.stderr,
+                disable=not (enabled and sys.stderr.isatty()), ncols=size.columns,
+                nrows=size.lines,
+                bar_format="{n:,} / {total:,} strikes |{bar}| {rate_fmt}, {remaining} left")
+
+
+def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=False,
+                 progress=False, scheduler=None, worker_threads=1):
+    """Run (or resume) a campaign into the Parquet dataset directory ``out``.
+
+    Parameters
+    ----------
+    scene : Scene
+    out : path or URL
+        Output directory: a local path or a URL that pyarrow.fs opens (:mod:`.store`).
+    strikes, seed : int, optional
+        Override the scene's strike count and seed.
+    chunk_size : int, optional
+        Strikes per chunk file (default :data:`DEFAULT_CHUNK`, or the manifest's on resume).
+    resume : bool
+        Keep existing chunks of the same campaign and compute the missing ones.
+    progress : bool
+        Show progress on stderr when it is a terminal.
+    scheduler : str, optional
+        Run the chunks on a Dask cluster: a scheduler address, or ``local[:N]`` for a
+        LocalCluster of N worker processes (:mod:`bladestrike.campaign.distributed`).
+    worker_threads : int
+        Numba threads per Dask worker (default 1: one worker per core).
+
+    Returns
+    -------
+    dict
+        ``strikes``, ``chunks``, ``computed`` (chunks computed now), ``seconds``, and with
+        a scheduler ``tasks`` (per chunk: worker pid, seconds, first task of its process).
+    """
+    strikes = strike_count("strikes", scene.count if strikes is None else strikes)
+    seed = seed_value("seed", scene.seed if seed is None else seed)
+    if isinstance(worker_threads, bool) or not isinstance(worker_threads, int) \
+            or worker_threads < 1:
+        raise ValueError(f"worker_threads must be an integer >= 1, got {worker_threads!r}")
+    store = Store(out)
+    manifest = {"scene_sha256": scene.digest, "seed": seed, "strikes": strikes,
+                "columns": list(scene.columns), "version": __version__}
+    old = _existing_manifest(store, resume)
+    if chunk_size is None:
+        chunk_size = old["chunk_size"] if old else DEFAULT_CHUNK
+    chunk_size = strike_count("chunk_size", chunk_size)
+    manifest["chunk_size"] = chunk_size
+    if old:
+        for key, value in manifest.items():
+            if key != "version" and old.get(key) != value:
+                raise ValueError(f"cannot resume {out}: its {key} is {old.get(key)!r}, this run's "
+                                 f"is {value!r} (resume needs the same scene, seed, strikes and "
+                                 f"chunk size)")
+    schema = arrow_schema(scene, seed, strikes)  # validates the speed before anything is written
+    if scheduler is None:
+        return _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progress)
+    from .distributed import connect
+
+    client, cluster = connect(scheduler)      # refused before anything is written
+    try:
+        return _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progress,
+                    client, worker_threads)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progress,
+         client=None, worker_threads=1):
+    # The run proper, once everything has been validated: here, or on a Dask client.
+    store.mkdir()
+    if not old:
+        store.write_text(MANIFEST, json.dumps(manifest, indent=2) + "\n")
+    for name in store.names():
+        if name.startswith(".") and name.endswith(".part"):
+            store.remove(name)
+    chunks = -(-strikes // chunk_size)
+    todo = [c for c in range(chunks)
+            if store.parquet_rows(chunk_name(c)) != chunk_rows(c, chunk_size, strikes)]
+    done = strikes - sum(chunk_rows(c, chunk_size, strikes) for c in todo)
+    bar = _progress(strikes, done, progress)
+    t0 = time.perf_counter()
+    info = {}
+    if client is None:
+        done = _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done)
+    else:
+        from .distributed import run_chunks
+
+        tasks = []
+
+        def report(result):
+            nonlocal done
+            done += result["rows"]
+            tasks.append(result)
+            bar.update(result["rows"])
+
+        run_chunks(client, scene.text, seed, strikes, chunk_size, store.url, todo,
+                   worker_threads, report)
+        info["tasks"] = tasks
+    bar.close()
+    store.write_text(SUCCESS, "")
+    return {"strikes": strikes, "chunks": chunks, "computed": len(todo),
+            "seconds": time.perf_counter() - t0, **info}
+
+
+def _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done):
+    # One writer thread: chunk c is compressed and written while chunk c + 1 is computed
+    # (the kernels and pyarrow both release the GIL). At most one write is pending.
+    with ThreadPoolExecutor(max_workers=1) as writer:
+        pending = None
+        for c in todo:
+            table = chunk_table(scene, seed, strikes, chunk_size, c, schema)
+            if pending is not None:
+                rows = pending.result()
+                done += rows
+                bar.update(rows)
+            pending = writer.submit(write_chunk, store, table, c)
+        if pending is not None:
+            rows = pending.result()
+            done += rows
+            bar.update(rows)
+    return done
+
+
+def _existing_manifest(store, resume):
+    kind = store.kind()
+    if kind == "missing":
+        return None
+    if kind != "directory":
+        raise ValueError(f"out {store} exists and is not a directory")
+    names = store.names()
+    if not resume:
+        if names:
+            raise ValueError(f"out {store} exists and is not empty: resume that campaign "
+                             f"(resume=True; on the command line --resume), or choose another "
+                             f"directory")
+        return None
+    if MANIFEST not in names:
+        if names:
+            raise ValueError(f"cannot resume {store}: it has no {MANIFEST} (not a campaign)")
+        return None
+    return json.loads(store.read_text(MANIFEST))

@@ -1,0 +1,94 @@
+"""Named fields of the packed arrays that the kernels take and fill.
+
+The kernels take float64 arrays, not objects; each packed array's fields are named here,
+once, and every kernel and every Python wrapper reads and writes them by these names.
+
+Parameter arrays (built by the Python model layer, read by the kernels):
+
+    model   (MODEL_SIZE,)       the rotating beam: hub speed, hub radius, length, and the
+                                factor of the rigid impact-point speed (1 chordwise, 0
+                                flapwise: the hub's rotation is normal to flapwise bending)
+    contact (CONTACT_SIZE,)     the contact model: spring stiffness
+    pulse   (PULSE_SIZE,)       the pulse model: shape code, duration (0: from the
+                                projectile's length), projectile density and aspect
+    follow  (FOLLOW_SIZE,)      following a particle after its impacts (sequence kernel)
+    impact  (IMPACT_SIZE,)      an impact model for the sequence kernel: its code, then
+                                the contact and the pulse fields
+    strikes (STRIKE_ROWS, N)    per strike: location, mass, restitution, particle velocity,
+                                and (sequence kernel only) the arrival time
+
+Result arrays (allocated by the Python wrappers, written by the kernels):
+
+    out     (OUT_ROWS, N)         per strike or realization, rows OUT_* (the strike batch
+                                  writes the first OUT_STRIKE_ROWS rows)
+    per     (PER_ROWS, S)         per strike of a sequence, rows PER_*
+"""
+
+# model
+MODEL_OMEGA = 0            # hub angular speed [rad/s]
+MODEL_HUB_RADIUS = 1       # [m]
+MODEL_LENGTH = 2           # [m]
+MODEL_RIGID = 3            # rigid impact-point speed factor: 1 chordwise, 0 flapwise
+MODEL_SIZE = 4
+
+# contact
+CONTACT_STIFFNESS = 0      # contact spring k_c [N/m]
+CONTACT_SIZE = 1
+
+# pulse
+PULSE_SHAPE = 0            # PULSE_RECT or PULSE_HALF_SINE
+PULSE_DURATION = 1         # [s]; 0: the projectile's length over the approach speed
+PULSE_DENSITY = 2          # projectile density [kg/m^3]
+PULSE_ASPECT = 3           # projectile length over diameter
+PULSE_SIZE = 4
+PULSE_RECT = 0
+PULSE_HALF_SINE = 1
+
+# follow
+FOLLOW_ON = 0              # > 0: follow the particle (re-contacts, sticking)
+FOLLOW_ANGLE = 1           # hub rotation [rad] for which it is followed
+FOLLOW_MAX_CONTACTS = 2    # contacts of one particle followed
+FOLLOW_SIZE = 3
+
+# impact: an impact model's code followed by the contact and the pulse fields
+IMPACT_CODE = 0            # CODE_RESTITUTION, CODE_CONTACT or CODE_PULSE
+IMPACT_CONTACT_FIELDS = 1  # impact[IMPACT_CONTACT_FIELDS:][:CONTACT_SIZE] is a contact array
+IMPACT_PULSE_FIELDS = 1 + CONTACT_SIZE   # ... and [IMPACT_PULSE_FIELDS:][:PULSE_SIZE] a pulse array
+IMPACT_SIZE = 1 + CONTACT_SIZE + PULSE_SIZE
+CODE_RESTITUTION = 0
+CODE_CONTACT = 1
+CODE_PULSE = 2
+
+# strikes
+STRIKE_LOCATION = 0        # impact location a [m]
+STRIKE_MASS = 1            # particle mass m [kg]
+STRIKE_RESTITUTION = 2     # coefficient of restitution e
+STRIKE_VELOCITY = 3        # particle velocity v_m before impact [m/s]
+STRIKE_ARRIVAL = 4         # arrival time in the realization's window [s] (sequences)
+STRIKE_ROWS = 4
+SEQUENCE_STRIKE_ROWS = 5
+
+# out
+OUT_BEAM_VELOCITY = 0      # impact-point velocity before impact [m/s]
+OUT_PARTICLE_VELOCITY = 1  # particle velocity after impact [m/s]
+OUT_IMPULSE = 2            # [N s]
+OUT_ENERGY = 3             # vibration energy after impact [J]
+OUT_MAX_TIP = 4            # max |tip deflection| [m]
+OUT_TIME_TIP = 5           # its time [s] (since impact; sequences: since the window's start)
+OUT_MAX_ROOT = 6           # max |root moment| [N m]
+OUT_TIME_ROOT = 7          # its time [s]
+OUT_CONTACT_DURATION = 8   # contact phase or pulse [s]
+OUT_STRIKE_ROWS = 9
+OUT_CONTACTS = 9           # contacts of the realization's particles (sequences)
+OUT_STRIKES = 10           # strikes in the realization (sequences)
+OUT_TRUNCATED = 11         # 1: a particle was dropped while it could still meet the beam
+OUT_ROWS = 12
+#: Rows of the maxima: (max, time) of output w = 0 (tip), 1 (root) at OUT_PEAKS + 2 w.
+OUT_PEAKS = OUT_MAX_TIP
+
+# per
+PER_BEAM_VELOCITY = 0      # impact-point velocity at the strike's arrival [m/s]
+PER_IMPULSE = 1            # total impulse of the strike's contacts [N s]
+PER_PARTICLE_VELOCITY = 2  # after its last contact [m/s]
+PER_CONTACTS = 3           # contacts of the strike's particle
+PER_ROWS = 4
