@@ -13,9 +13,11 @@ import numpy as np
 from . import validation
 from .impact_model import ImpactModel, Recontact
 from .kernels import layouts
-from .kernels.batch import finish_batch, setup_batch
+from .kernels.batch import (STRIKES_PER_BLOCK, finish_batch, finish_strikes, setup_batch,
+                            setup_strikes)
 from .kernels.contact import contact_batch, contact_damping, phase_series
 from .kernels.free import evaluate_series, spectrum
+from .kernels.peak import peak_tables
 from .kernels.pulse import pulse_batch, pulse_series, pulse_width
 from .kernels.restitution import restitution_batch
 from .kernels.sequence import sequence_batch
@@ -162,12 +164,22 @@ def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, ou
     rows = np.empty((out.shape[0], m))
     phase_max = np.empty((0 if impact.kind == "restitution" else m, 2, 2))
     modal_rows = np.empty((modal.shape[0], 2, n))
-    setup_batch(_model(solution), np.ascontiguousarray(solution.vectors),
-                np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
-                np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
+    setup = (_model(solution), np.ascontiguousarray(solution.vectors),
+             np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
+             np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
+    finish = (spec, coef, window, rtol, want, after, phase_max, rows, modal_rows,
+              peak_tables(spec, window))
+    if m <= STRIKES_PER_BLOCK:
+        # One block: the serial kernels (a single strike compiles no parallel code).
+        setup_strikes(0, m, *setup)
+    else:
+        setup_batch(*setup)
     _IMPACT_STAGES[impact.kind](impact.stage_array(), spec, coef, window, strikes, p,
                                 inverse_mass, ydot, before, after, phase_max, rows)
-    finish_batch(spec, coef, window, rtol, want, after, phase_max, rows, modal_rows)
+    if m <= STRIKES_PER_BLOCK:
+        finish_strikes(0, m, *finish)
+    else:
+        finish_batch(*finish)
     out[:] = rows
     modal[:] = modal_rows
 

@@ -1,6 +1,6 @@
 """Numba kernels of a batch of strikes at one speed, in three stages.
 
-1. :func:`setup_batch` (every model): per strike, the modal impulse direction
+1. :func:`setup_strikes` (every model): per strike, the modal impulse direction
    p = V^T phi(a), the point inverse mass G = |p|^2 (M^-1 = V V^T), the particle's velocity
    relative to the rigid motion of its point ydot = v_m - v_rigid, the pre-impact modal
    state (eta, eta') = V^T M (q, qdot), and the impact-point velocity v_b (row
@@ -12,7 +12,7 @@
    of the particle velocity, the impulse and the contact duration (:func:`finish_impact`);
    the contact and pulse models also the maxima during their phase. Only the stage of the
    model in use is ever compiled.
-3. :func:`finish_batch` (every model): the vibration energy, the modal initial conditions
+3. :func:`finish_strikes` (every model): the vibration energy, the modal initial conditions
    of the free response (extended back to the impact's start), and the certified maxima of
    the free response over the window (:func:`bladestrike.kernels.peak.window_peak`).
 
@@ -20,6 +20,11 @@ Arrays (layouts in :mod:`bladestrike.kernels.layouts`): strikes (STRIKE_ROWS, N)
 inverse_mass, ydot (N,); before, after (N, 2, n) modal (eta, eta'); phase_max (N, 2, 2) or
 (0, 2, 2) for an instantaneous impact: (max |output|, time since impact) of the tip
 deflection and the root moment during the phase; out (OUT_STRIKE_ROWS or more, N).
+
+Stages 1 and 3 are serial kernels over a range of strikes with thin parallel wrappers
+(:func:`setup_batch`, :func:`finish_batch`) that run blocks of STRIKES_PER_BLOCK strikes on
+numba's threads: a batch of one block calls the serial kernels and compiles no parallel
+code.
 """
 
 import numpy as np
@@ -31,7 +36,7 @@ from .layouts import (MODEL_HUB_RADIUS, MODEL_LENGTH, MODEL_OMEGA, MODEL_RIGID,
                       OUT_BEAM_VELOCITY, OUT_CONTACT_DURATION, OUT_ENERGY, OUT_IMPULSE,
                       OUT_PARTICLE_VELOCITY, OUT_PEAKS, STRIKE_LOCATION, STRIKE_VELOCITY)
 from .modes import eval_phi_at
-from .peak import peak_tables, table_buffers, window_peak, workspace
+from .peak import table_buffers, window_peak, workspace
 
 #: Strikes per block of the parallel loops (work buffers are allocated once per block:
 #: allocation inside the strike loop would make the threads contend for the allocator).
@@ -84,13 +89,15 @@ def finish_impact(out, i, particle_velocity, impulse, duration):
     out[OUT_CONTACT_DURATION, i] = duration
 
 
-@parallel_kernel
-def setup_batch(model, vectors, mass_matrix, table, strikes, state, p, inverse_mass, ydot,
-                before, out):
-    """Stage 1 of a strike batch: what every impact model needs of each strike.
+@kernel
+def setup_strikes(lo, hi, model, vectors, mass_matrix, table, strikes, state, p, inverse_mass,
+                  ydot, before, out):
+    """Stage 1 of a strike batch for strikes lo .. hi - 1: what every impact model needs.
 
     Parameters
     ----------
+    lo, hi : int
+        The strikes set up.
     model : ndarray, shape (MODEL_SIZE,)
         The rotating beam (:mod:`bladestrike.kernels.layouts`).
     vectors : ndarray, shape (n, n)
@@ -109,44 +116,58 @@ def setup_batch(model, vectors, mass_matrix, table, strikes, state, p, inverse_m
         Row OUT_BEAM_VELOCITY written: v_b = v_rigid + phi(a) . qdot [m/s].
     """
     n = vectors.shape[0]
-    count = strikes.shape[1]
     omega = model[MODEL_OMEGA]
     hub = model[MODEL_HUB_RADIUS]
     length = model[MODEL_LENGTH]
     rigid = model[MODEL_RIGID]
-    blocks = (count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK
-    for blk in prange(blocks):
-        phi = np.empty(n)
-        mq = np.empty(n)
-        for i in range(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK)):
-            location = strikes[STRIKE_LOCATION, i]
-            eval_phi_at(table, location / length, phi)
-            transpose_times(vectors, phi, p[i])
-            g = 0.0
+    phi = np.empty(n)
+    mq = np.empty(n)
+    for i in range(lo, hi):
+        location = strikes[STRIKE_LOCATION, i]
+        eval_phi_at(table, location / length, phi)
+        transpose_times(vectors, phi, p[i])
+        g = 0.0
+        for k in range(n):
+            g += p[i, k] * p[i, k]
+        inverse_mass[i] = g
+        v_rigid = rigid * omega * (hub + location)
+        approach = v_rigid
+        if state.shape[0] > 0:
+            _times(mass_matrix, state[i, 0], mq)
+            transpose_times(vectors, mq, before[i, 0])
+            _times(mass_matrix, state[i, 1], mq)
+            transpose_times(vectors, mq, before[i, 1])
             for k in range(n):
-                g += p[i, k] * p[i, k]
-            inverse_mass[i] = g
-            v_rigid = rigid * omega * (hub + location)
-            approach = v_rigid
-            if state.shape[0] > 0:
-                _times(mass_matrix, state[i, 0], mq)
-                transpose_times(vectors, mq, before[i, 0])
-                _times(mass_matrix, state[i, 1], mq)
-                transpose_times(vectors, mq, before[i, 1])
-                for k in range(n):
-                    approach += phi[k] * state[i, 1, k]
-            else:
-                before[i, :, :] = 0.0
-            ydot[i] = strikes[STRIKE_VELOCITY, i] - v_rigid
-            out[OUT_BEAM_VELOCITY, i] = approach
+                approach += phi[k] * state[i, 1, k]
+        else:
+            for k in range(n):
+                before[i, 0, k] = 0.0
+                before[i, 1, k] = 0.0
+        ydot[i] = strikes[STRIKE_VELOCITY, i] - v_rigid
+        out[OUT_BEAM_VELOCITY, i] = approach
 
 
 @parallel_kernel
-def finish_batch(spec, coef, duration, rtol, want, after, phase_max, out, modal):
-    """Stage 3 of a strike batch: energy, modal initial conditions and window maxima.
+def setup_batch(model, vectors, mass_matrix, table, strikes, state, p, inverse_mass, ydot,
+                before, out):
+    """:func:`setup_strikes` of every strike, in parallel over blocks of strikes."""
+    count = strikes.shape[1]
+    for blk in prange((count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK):
+        setup_strikes(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK), model,
+                      vectors, mass_matrix, table, strikes, state, p, inverse_mass, ydot,
+                      before, out)
+
+
+@kernel
+def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, out, modal,
+                   tables):
+    """Stage 3 of a strike batch for strikes lo .. hi - 1: energy, modal initial conditions
+    and window maxima.
 
     Parameters
     ----------
+    lo, hi : int
+        The strikes finished.
     spec : ndarray, shape (3, n)
         Modal spectrum (:func:`bladestrike.kernels.free.spectrum`).
     coef : ndarray, shape (2, n)
@@ -165,37 +186,45 @@ def finish_batch(spec, coef, duration, rtol, want, after, phase_max, out, modal)
         Rows written: OUT_ENERGY and the maxima with their times since impact.
     modal : ndarray, shape (K, 2, n)
         Written when K = N: the free response's (eta, eta') referred to the impact instant.
+    tables : tuple
+        The window's peak tables (:func:`bladestrike.kernels.peak.peak_tables`).
     """
     n = spec.shape[1]
+    grid_tables, grid, rot, half, split = tables
+    work = workspace(n, grid_tables)
+    own = table_buffers(n)
+    buf = np.empty((4, n))
+    eta0, etadot0, a, b = buf[0], buf[1], buf[2], buf[3]
+    back = np.empty((2, n))
+    for i in range(lo, hi):
+        t_end = out[OUT_CONTACT_DURATION, i]
+        # The free response from t_end, extended back to the start of the impact.
+        advance(spec, after[i, 0], after[i, 1], -t_end, eta0, etadot0)
+        out[OUT_ENERGY, i] = vibration_energy(spec, after[i, 0], after[i, 1])
+        if modal.shape[0] > 0:
+            for k in range(n):
+                modal[i, 0, k] = eta0[k]
+                modal[i, 1, k] = etadot0[k]
+        for w in range(2):
+            row = OUT_PEAKS + 2 * w
+            if not want[w]:
+                out[row, i] = np.nan
+                out[row + 1, i] = np.nan
+                continue
+            peak, tau = window_peak(spec, coef[w], after[i, 0], after[i, 1], t_end, duration,
+                                    rtol, grid_tables, grid, rot, half, split, work, a, b, back,
+                                    own)
+            if phase_max.shape[0] > 0 and phase_max[i, w, 0] > peak:
+                peak = phase_max[i, w, 0]
+                tau = phase_max[i, w, 1]
+            out[row, i] = peak
+            out[row + 1, i] = tau
+
+
+@parallel_kernel
+def finish_batch(spec, coef, duration, rtol, want, after, phase_max, out, modal, tables):
+    """:func:`finish_strikes` of every strike, in parallel over blocks of strikes."""
     count = after.shape[0]
-    tables, grid, rot, half, split = peak_tables(spec, duration)
-    blocks = (count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK
-    for blk in prange(blocks):
-        work = workspace(n, tables)
-        own = table_buffers(n)
-        buf = np.empty((4, n))
-        eta0, etadot0, a, b = buf[0], buf[1], buf[2], buf[3]
-        back = np.empty((2, n))
-        for i in range(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK)):
-            t_end = out[OUT_CONTACT_DURATION, i]
-            # The free response from t_end, extended back to the start of the impact.
-            advance(spec, after[i, 0], after[i, 1], -t_end, eta0, etadot0)
-            out[OUT_ENERGY, i] = vibration_energy(spec, after[i, 0], after[i, 1])
-            if modal.shape[0] > 0:
-                for k in range(n):
-                    modal[i, 0, k] = eta0[k]
-                    modal[i, 1, k] = etadot0[k]
-            for w in range(2):
-                row = OUT_PEAKS + 2 * w
-                if not want[w]:
-                    out[row, i] = np.nan
-                    out[row + 1, i] = np.nan
-                    continue
-                peak, tau = window_peak(spec, coef[w], after[i, 0], after[i, 1], t_end,
-                                        duration, rtol, tables, grid, rot, half, split, work,
-                                        a, b, back, own)
-                if phase_max.shape[0] > 0 and phase_max[i, w, 0] > peak:
-                    peak = phase_max[i, w, 0]
-                    tau = phase_max[i, w, 1]
-                out[row, i] = peak
-                out[row + 1, i] = tau
+    for blk in prange((count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK):
+        finish_strikes(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK), spec,
+                       coef, duration, rtol, want, after, phase_max, out, modal, tables)

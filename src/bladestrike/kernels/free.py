@@ -42,8 +42,10 @@ def free_mode(spec, k, eta, etadot, t):
 def advance(spec, eta, etadot, tau, eta_out, etadot_out):
     """Free response of every mode from (eta, eta') over tau [s] (any sign) into the outputs."""
     if tau == 0.0:
-        eta_out[:] = eta
-        etadot_out[:] = etadot
+        # Element by element: an array assignment compiles numba's shape-checking code.
+        for k in range(spec.shape[1]):
+            eta_out[k] = eta[k]
+            etadot_out[k] = etadot[k]
         return
     for k in range(spec.shape[1]):
         eta_out[k], etadot_out[k] = free_mode(spec, k, eta[k], etadot[k], tau)

@@ -19,9 +19,7 @@ etadot+ = etadot - J p. :func:`restitution_batch` is the impact stage of a strik
 (:mod:`bladestrike.kernels.batch`).
 """
 
-from numba import prange
-
-from .._jit import kernel, parallel_kernel
+from .._jit import kernel
 from .batch import approach_speed, copy_state, finish_impact
 from .layouts import STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY
 
@@ -75,7 +73,7 @@ def restitution_impact(p, inverse_mass, mass, restitution, relative, after):
     return dv, impulse
 
 
-@parallel_kernel
+@kernel
 def restitution_batch(params, spec, coef, horizon, strikes, p, inverse_mass, ydot, before,
                       after, phase_max, out):
     """Impact stage of a strike batch with the restitution model.
@@ -87,9 +85,10 @@ def restitution_batch(params, spec, coef, horizon, strikes, p, inverse_mass, ydo
     (``p``, ``inverse_mass``, ``ydot``, ``before``), and writes ``after`` (N, 2, n), the
     modal state after impact, ``phase_max`` (maxima during the phase; (0, 2, 2) here: the
     impact is instantaneous) and in ``out`` the rows of the particle velocity, the impulse
-    and the contact duration.
+    and the contact duration. Serial: a restitution impact costs O(n) once p is known, far
+    less than the other stages.
     """
-    for i in prange(strikes.shape[1]):
+    for i in range(strikes.shape[1]):
         copy_state(before[i, 0], before[i, 1], after[i])
         relative = approach_speed(p[i], before[i, 1], ydot[i])
         dv, impulse = restitution_impact(p[i], inverse_mass[i], strikes[STRIKE_MASS, i],
