@@ -71,3 +71,52 @@ def test_the_docs_column_tables_are_the_registry(begin, end, registry):
     text = (ROOT / "docs" / "campaigns.md").read_text()
     block = text[text.index(begin) + len(begin):text.index(end)].strip()
     assert block == markdown_table(registry)
+
+
+_COMPILED = """
+import json, sys, warnings
+import numba
+from bladestrike import PAPER_BEAM, rotating_solution, strike, strike_many
+from bladestrike.kernels import batch, contact, pulse, restitution, sequence
+sol = rotating_solution(PAPER_BEAM, 5, 5.0)
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    {call}
+used = {{}}
+for mod in (batch, contact, pulse, restitution, sequence):
+    for name, d in vars(mod).items():
+        if isinstance(d, numba.core.registry.CPUDispatcher) and d.signatures \\
+                and d.py_func.__module__ == mod.__name__:
+            used.setdefault(mod.__name__.rsplit(".", 1)[1], []).append(name)
+print(json.dumps(used))
+"""
+
+
+def _compiled(call):
+    # Kernels compiled (or loaded from the cache) by ``call`` in a fresh interpreter.
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", _COMPILED.format(call=call)],
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)
+
+
+def test_a_restitution_strike_compiles_no_other_model_and_no_parallel_code():
+    used = _compiled("strike(sol, 4.0, 0.1, 0.5)")
+    assert set(used) == {"batch", "restitution"}
+    assert "setup_batch" not in used["batch"] and "finish_batch" not in used["batch"]
+
+
+def test_a_restitution_batch_compiles_no_other_model():
+    used = _compiled("strike_many(sol, [1.0] * 500, 0.1, 0.5)")
+    assert set(used) == {"batch", "restitution"}
+    assert {"setup_batch", "finish_batch"} <= set(used["batch"])
+
+
+@pytest.mark.parametrize("model, other", [("contact", "pulse"), ("pulse", "contact")])
+def test_a_contact_or_pulse_strike_compiles_neither_the_other_nor_the_sequence(model, other):
+    used = _compiled(f"strike(sol, 4.0, 0.1, 0.5, impact={model!r})")
+    assert model in used and other not in used and "sequence" not in used
+    assert "restitution" not in used

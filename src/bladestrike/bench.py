@@ -31,6 +31,7 @@ Tables:
 """
 
 import math
+from dataclasses import dataclass
 import os
 import platform
 import time
@@ -302,6 +303,25 @@ def _rel_err(x, ref):
     return float(np.max(np.abs(x - ref) / ref))
 
 
+@dataclass(frozen=True)
+class _Setup:
+    # What every table of a bench run shares: the scene's strikes at its speed.
+    scene: object
+    size: dict
+    solution: object
+    location: np.ndarray
+    mass: np.ndarray
+    restitution: np.ndarray
+    omega: float
+
+    def kernel(self, rtol, m=None, solution=None, peaks=("tip", "root")):
+        # The strike kernel on the first m strikes (default: all timed strikes).
+        m = self.size["strikes"] if m is None else m
+        return strike_many(solution or self.solution, self.location[:m], self.mass[:m],
+                           self.restitution[:m], self.scene.particle_velocity,
+                           window=self.scene.window, peak_rtol=rtol, peaks=peaks, modal=True)
+
+
 def run_bench(scene, quick=False, strikes=None, progress=None):
     """Measure every table (see the module docstring).
 
@@ -322,8 +342,6 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
         ``machine, scene, sizes, startup, tolerance, numpy, modes, converging, solve_ivp,
         notes``.
     """
-    import numba
-
     from .sampling import draw
     from .validation import MAX_MODES
 
@@ -334,48 +352,67 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
     if strikes is not None:
         size["strikes"] = strikes
     size["reference"] = min(size["reference"], size["strikes"])
-    tolerances = QUICK_TOLERANCES if quick else TOLERANCES
     mode_counts = QUICK_MODE_COUNTS if quick else MODE_COUNTS
-    converging_counts = QUICK_CONVERGING_COUNTS if quick else CONVERGING_COUNTS
-    ivp_runs = QUICK_IVP_RUNS if quick else IVP_RUNS
     assert max(mode_counts) <= MAX_MODES
     p = draw(scene.distributions, scene.seed, 0, size["strikes"])
-    loc, mass, e = p["location"], p["mass"], p["restitution"]
     omega = float(p["omega"][0])
-    window = scene.window
-    sol = rotating_solution(scene.beam, scene.modes, omega, scene.direction)
-    pv = scene.particle_velocity
-
-    def kernel(rtol, m=None, solution=sol, peaks=("tip", "root")):
-        m = size["strikes"] if m is None else m
-        return strike_many(solution, loc[:m], mass[:m], e[:m], pv, window=window,
-                           peak_rtol=rtol, peaks=peaks, modal=True)
+    setup = _Setup(scene, size, rotating_solution(scene.beam, scene.modes, omega,
+                                                  scene.direction),
+                   p["location"], p["mass"], p["restitution"], omega)
 
     say("start-up: a new process, kernels from the cache" + ("" if quick else
                                                               ", then compiled afresh"))
     startup = {"warm_seconds": first_strike_seconds(cold=False),
                "cold_seconds": None if quick else first_strike_seconds(cold=True)}
-    kernel(1e-6, m=10)
-
+    setup.kernel(1e-6, m=10)
     say("reference maxima (numpy, oversampled + Newton)")
-    nref = size["reference"]
-    modal = kernel(1e-6, m=nref)["modal"]
-    w = sol.frequencies
-    refs = {}
-    for name, coef in (("tip", sol.tip_coefficients), ("root", sol.root_moment_coefficients)):
-        refs[name] = reference_peaks(modal[:, 0] * coef, modal[:, 1] * coef / w, w, window)
-
+    modal, refs = _references(setup)
     say("peak-search tolerance")
-    tolerance = []
+    tolerance = _tolerance_table(setup, refs, QUICK_TOLERANCES if quick else TOLERANCES)
+    say("numpy baseline")
+    numpy_rows = _numpy_table(setup, refs)
+    say("number of modes")
+    modes = _modes_table(setup, mode_counts)
+    say("converging impact models")
+    converging = _converging_table(setup, QUICK_CONVERGING_COUNTS if quick
+                                   else CONVERGING_COUNTS)
+    say("scipy solve_ivp")
+    ivp = _ivp_table(setup, modal, refs, QUICK_IVP_RUNS if quick else IVP_RUNS)
+    return {"machine": machine(), "scene": scene.text, "modes_of_scene": scene.modes,
+            "omega": omega, "window": scene.window, "sizes": size, "startup": startup,
+            "tolerance": tolerance, "numpy": numpy_rows, "modes": modes,
+            "converging": converging, "solve_ivp": ivp, "notes": NOTES}
+
+
+def _references(setup):
+    # The modal initial conditions of the reference strikes and their reference maxima
+    # (value, time) of the tip deflection and the root moment.
+    sol = setup.solution
+    modal = setup.kernel(1e-6, m=setup.size["reference"])["modal"]
+    w = sol.frequencies
+    refs = {name: reference_peaks(modal[:, 0] * coef, modal[:, 1] * coef / w, w,
+                                  setup.scene.window)
+            for name, coef in (("tip", sol.tip_coefficients),
+                               ("root", sol.root_moment_coefficients))}
+    return modal, refs
+
+
+def _tolerance_table(setup, refs, tolerances):
+    # Time per strike (all threads and one) and error against the references, per peak_rtol.
+    import numba
+
+    size = setup.size
+    nref = size["reference"]
+    rows = []
     threads = numba.get_num_threads()
     for rtol in tolerances:
-        t_all, r = _timed(lambda rtol=rtol: kernel(rtol), size["repeats"])
+        t_all, r = _timed(lambda rtol=rtol: setup.kernel(rtol), size["repeats"])
         numba.set_num_threads(1)
         try:
-            t_one, _ = _timed(lambda rtol=rtol: kernel(rtol), size["repeats"])
+            t_one, _ = _timed(lambda rtol=rtol: setup.kernel(rtol), size["repeats"])
         finally:
             numba.set_num_threads(threads)
-        tolerance.append({
+        rows.append({
             "peak_rtol": rtol, "us_per_strike": 1e6 * t_all / size["strikes"],
             "us_per_strike_1_thread": 1e6 * t_one / size["strikes"],
             "err_max_tip_deflection": _rel_err(r["max_tip_deflection"][:nref], refs["tip"][0]),
@@ -384,95 +421,110 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
             "err_time_of_max_median": float(np.median(np.abs(r["time_of_max"][:nref]
                                                              - refs["tip"][1]))),
             "err_max_root_moment": _rel_err(r["max_root_moment"][:nref], refs["root"][0])})
+    return rows
 
-    say("numpy baseline")
-    numpy_rows = []
+
+def _numpy_table(setup, refs):
+    # The plain numpy baseline per grid density: time per strike and error.
+    size = setup.size
     m = size["numpy"]
+    nref = size["reference"]
+    rows = []
     for k in NUMPY_SAMPLES:
-        t_np, (tip, root) = _timed(lambda k=k: numpy_baseline(sol, loc[:m], mass[:m], e[:m],
-                                                              window, k), size["repeats"])
-        numpy_rows.append({"samples_per_period": k, "us_per_strike": 1e6 * t_np / m,
-                           "err_max_tip_deflection": _rel_err(tip[:nref], refs["tip"][0][:m]),
-                           "err_max_root_moment": _rel_err(root[:nref],
-                                                           refs["root"][0][:m])})
+        t_np, (tip, root) = _timed(lambda k=k: numpy_baseline(
+            setup.solution, setup.location[:m], setup.mass[:m], setup.restitution[:m],
+            setup.scene.window, k), size["repeats"])
+        rows.append({"samples_per_period": k, "us_per_strike": 1e6 * t_np / m,
+                     "err_max_tip_deflection": _rel_err(tip[:nref], refs["tip"][0][:m]),
+                     "err_max_root_moment": _rel_err(root[:nref], refs["root"][0][:m])})
+    return rows
 
-    say("number of modes")
-    modes = []
+
+def _modes_table(setup, mode_counts):
+    # The restitution model against the mode count: time per strike and the drift of the
+    # medians from one count to the next (it does not converge: NOTES).
+    scene = setup.scene
+    m = setup.size["modes"]
+    rows = []
     prev = None
-    m = size["modes"]
     for n in mode_counts:
-        s_n = rotating_solution(scene.beam, n, omega, scene.direction)
-        kernel(scene.peak_rtol, m=10, solution=s_n)          # tables for this n are new
-        t_n, r = _timed(lambda s_n=s_n: kernel(scene.peak_rtol, m=m, solution=s_n),
-                        size["repeats"])
+        s_n = rotating_solution(scene.beam, n, setup.omega, scene.direction)
+        setup.kernel(scene.peak_rtol, m=10, solution=s_n)     # tables for this n are new
+        t_n, r = _timed(lambda s_n=s_n: setup.kernel(scene.peak_rtol, m=m, solution=s_n),
+                        setup.size["repeats"])
         row = {"modes": n, "impact": "restitution", "us_per_strike": 1e6 * t_n / m,
                "fastest_hz": float(s_n.frequencies_hz[-1])}
         for key in ("impulse", "max_tip_deflection", "max_root_moment"):
             row[f"median_{key}"] = float(np.median(r[key]))
             row[f"change_{key}"] = (None if prev is None else float(np.median(
                 np.abs(r[key] - prev[key]) / np.abs(prev[key]))))
-        modes.append(row)
+        rows.append(row)
         prev = r
+    return rows
 
-    say("converging impact models")
-    converging = []
-    m = size["converging"]
-    e_c = np.maximum(e[:m], CONTACT_MIN_RESTITUTION)
+
+def _converging_table(setup, counts):
+    # The contact and pulse models against the mode count: time per strike and error
+    # against CONVERGENCE_REFERENCE modes (all strikes, and the lightly damped ones).
+    scene = setup.scene
+    m = setup.size["converging"]
+    e_c = np.maximum(setup.restitution[:m], CONTACT_MIN_RESTITUTION)
+    light = e_c >= LIGHT_DAMPING_RESTITUTION
+    rows = []
     for kind in ("contact", "pulse"):
         model = ImpactModel(kind)
         runs = {}
-        for n in converging_counts + (CONVERGENCE_REFERENCE,):
-            s_n = rotating_solution(scene.beam, n, omega, scene.direction)
-            t_n, r = _timed(lambda s_n=s_n, model=model: strike_many(
-                s_n, loc[:m], mass[:m], e_c, pv, window=window, peak_rtol=scene.peak_rtol,
-                impact=model), 1)
-            runs[n] = (t_n, r)
+        for n in counts + (CONVERGENCE_REFERENCE,):
+            s_n = rotating_solution(scene.beam, n, setup.omega, scene.direction)
+            runs[n] = _timed(lambda s_n=s_n, model=model: strike_many(
+                s_n, setup.location[:m], setup.mass[:m], e_c, scene.particle_velocity,
+                window=scene.window, peak_rtol=scene.peak_rtol, impact=model), 1)
         ref = runs[CONVERGENCE_REFERENCE][1]
-        for n in converging_counts + (CONVERGENCE_REFERENCE,):
-            t_n, r = runs[n]
+        for n, (t_n, r) in runs.items():
             row = {"impact": kind, "modes": n, "us_per_strike": 1e6 * t_n / m}
-            light = e_c >= LIGHT_DAMPING_RESTITUTION
+            last = n == CONVERGENCE_REFERENCE
             for key in ("impulse", "max_tip_deflection", "max_root_moment"):
                 err = np.abs(r[key] - ref[key]) / np.abs(ref[key])
-                last = n == CONVERGENCE_REFERENCE
                 row[f"err_{key}"] = None if last else float(err.max())
                 row[f"err_{key}_light"] = None if last or not light.any() else float(
                     err[light].max())
                 row[f"median_{key}"] = float(np.median(r[key]))
-            converging.append(row)
+            rows.append(row)
+    return rows
 
-    say("scipy solve_ivp")
-    ivp = []
-    m = min(size["ivp"], nref)
-    for method, rtol in ivp_runs:
+
+def _ivp_table(setup, modal, refs, runs):
+    # scipy solve_ivp on the same modal equations: time per strike and error.
+    m = min(setup.size["ivp"], setup.size["reference"])
+    rows = []
+    for method, rtol in runs:
         t0 = time.perf_counter()
-        got = [ivp_peaks(sol, modal[i, 1], window, method, rtol) for i in range(m)]
+        got = [ivp_peaks(setup.solution, modal[i, 1], setup.scene.window, method, rtol)
+               for i in range(m)]
         t_ivp = time.perf_counter() - t0
         tip = np.array([g[0] for g in got])
         root = np.array([g[1] for g in got])
-        ivp.append({"method": method, "rtol": rtol, "us_per_strike": 1e6 * t_ivp / m,
-                    "rhs_evaluations": float(np.mean([g[2] for g in got])),
-                    "err_max_tip_deflection": _rel_err(tip, refs["tip"][0][:m]),
-                    "err_max_root_moment": _rel_err(root, refs["root"][0][:m])})
+        rows.append({"method": method, "rtol": rtol, "us_per_strike": 1e6 * t_ivp / m,
+                     "rhs_evaluations": float(np.mean([g[2] for g in got])),
+                     "err_max_tip_deflection": _rel_err(tip, refs["tip"][0][:m]),
+                     "err_max_root_moment": _rel_err(root, refs["root"][0][:m])})
+    return rows
 
-    notes = [
-        "errors are maxima over the reference strikes: relative for the maxima, absolute [s] "
-        "for time_of_max (a loose tolerance may return another, nearly equal, peak: its time "
-        "error is then the distance between the peaks)",
-        "the restitution model does not converge in the number of modes (DESIGN.md "
-        "section 2): the point inverse mass grows with n, so impulse and maxima keep "
-        "falling; the 'change' columns measure that drift, not a convergence error",
-        "numpy and solve_ivp run on one thread (numpy's BLAS may use more); compare them "
-        "with the kernel's 1-thread column",
-        "the contact model converges in modes for lightly damped contacts (e >= 0.5 here); "
-        "a heavy dashpot (e below about 0.2) transmits the high modes' motion of the struck "
-        "point, the force touches zero early, and the impulse keeps drifting with n",
-    ]
-    return {"machine": machine(), "scene": scene.text, "modes_of_scene": scene.modes,
-            "omega": omega, "window": window, "sizes": size, "startup": startup,
-            "tolerance": tolerance, "numpy": numpy_rows, "modes": modes,
-            "converging": converging, "solve_ivp": ivp,
-            "notes": notes}
+
+#: The notes printed under the tables.
+NOTES = [
+    "errors are maxima over the reference strikes: relative for the maxima, absolute [s] "
+    "for time_of_max (a loose tolerance may return another, nearly equal, peak: its time "
+    "error is then the distance between the peaks)",
+    "the restitution model does not converge in the number of modes (DESIGN.md "
+    "section 2): the point inverse mass grows with n, so impulse and maxima keep "
+    "falling; the 'change' columns measure that drift, not a convergence error",
+    "numpy and solve_ivp run on one thread (numpy's BLAS may use more); compare them "
+    "with the kernel's 1-thread column",
+    "the contact model converges in modes for lightly damped contacts (e >= 0.5 here); "
+    "a heavy dashpot (e below about 0.2) transmits the high modes' motion of the struck "
+    "point, the force touches zero early, and the impulse keeps drifting with n",
+]
 
 
 def format_tables(result):
