@@ -36,8 +36,9 @@ PEAKS = SEARCHES
 #: The impact stage of a strike batch, per impact model (:mod:`bladestrike.kernels.batch`).
 _IMPACT_STAGES = {"restitution": restitution_batch, "contact": contact_batch,
                   "pulse": pulse_batch}
-#: Strikes per call of the batch kernels: bounds their per-strike modal buffers.
-_STRIKES_PER_CALL = 16384
+#: Modal values per call of the batch kernels: their per-strike buffers (p, the states
+#: before and after impact: 5 n floats a strike) stay below 5 n 2^20 floats (40 MiB).
+_MODAL_VALUES_PER_CALL = 1 << 20
 
 
 class LinearValidityWarning(UserWarning):
@@ -139,8 +140,9 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     want = np.array([p in peaks for p in PEAKS])
     out = np.empty((layouts.OUT_STRIKE_ROWS, count))
     modal_arr = np.empty((count if modal else 0, 2, n))
-    for lo in range(0, count, _STRIKES_PER_CALL):
-        hi = min(count, lo + _STRIKES_PER_CALL)
+    per_call = max(1, _MODAL_VALUES_PER_CALL // n)
+    for lo in range(0, count, per_call):
+        hi = min(count, lo + per_call)
         _strike_batch(solution, impact, spec, np.ascontiguousarray(strikes[:, lo:hi]),
                       state_arr[lo:hi], peak_rtol, window, want, out[:, lo:hi],
                       modal_arr[lo:hi])
