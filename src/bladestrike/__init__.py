@@ -1,30 +1,31 @@
 """bladestrike: impact analysis of rotating beams struck by a particle.
 
-Modules, data flowing one way (beam -> quadratures -> rotating solution -> impact ->
-kernel -> results):
+Three layers, data flowing one way (beam -> quadratures -> rotating solution -> impact ->
+kernels -> results -> campaign rows):
 
-    beam        Beam: properties, validation, derived values (EI, time scale, gamma)
-    modes       cantilever roots and stable eigenfunctions with derivatives
-    quadrature  modal integrals, computed once per (beam, n) and cached
-    rotating    eigen-solution at a hub speed: frequencies and M-orthonormal modes
-    impact      rigid impact (restitution) and the contact dashpot's restitution law
-    impact_model  ImpactModel: the validated choice and parameters of an impact model
-    contact     numba kernels of the contact-spring impact (closed-form contact phase)
-    pulse       numba kernels of the soft-body force pulse (closed-form Duhamel)
-    kernel      numba kernels: closed-form modal superposition, certified peak search
-    strike      Python API of strikes: validate, allocate, call kernels, wrap results
-    outputs     every output quantity declared once (name, dtype, unit, meaning)
-    validation  legal option values and range checks
-    atomic      atomic file output
-    scene       campaign scene files (TOML): validation
-    sampling    seeded, block-reproducible random strike parameters
-    campaign    the campaign driver: resumable, atomic Parquet chunks
-    store       campaign directories: local paths or pyarrow.fs URLs, atomic writes
-    distributed campaign chunks as tasks on a Dask cluster
-    summary     campaign statistics and exceedance probabilities
-    paper       reproduction of the reference paper's figures
-    bench       error against run time of the kernel, the mode count and solve_ivp
-    cli         the command line
+    kernels/      numba only: modes, free response, certified peak search and first zero,
+                  the strike batch's stages, the impact models, impact sequences; packed
+                  arrays' fields named in kernels/layouts.py
+    _jit          the one jit policy (nopython, cache, no fastmath)
+
+    beam          Beam: properties, validation, derived values (EI, time scale, gamma)
+    modes         cantilever roots, the stable eigenfunction form and its table
+    quadrature    modal integrals, computed once per (beam, n) and cached
+    rotating      eigen-solution at a hub speed: frequencies and M-orthonormal modes
+    impact_model  ImpactModel, Recontact: the validated choice and parameters of a model
+    validation    legal values, ranges and defaults of every option
+    outputs       the output registry: every column declared once
+    strike        the Python API of strikes: validate, allocate, call kernels, wrap results
+    scene         campaign scene files (TOML): validation
+    sampling      seeded, block-reproducible random strike parameters
+    campaign/     the campaign driver: rows, Parquet files, runner, Dask, stores
+    summary       campaign statistics and exceedance probabilities
+    paper         reproduction of the reference paper's figures
+    bench         error against run time of the kernel, the mode count and solve_ivp
+    precompile    every kernel compiled ahead of time into numba's cache
+    shipped       the scene files that ship with the package
+    atomic        atomic file output
+    cli           the command line
 """
 
 __version__ = "0.1.0"
