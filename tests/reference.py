@@ -72,8 +72,9 @@ def post_impact_state(quad, K, omega, location, mass, restitution, direction="ch
     A[n + 1, n] = 1.0
     rhs[n + 1] = restitution * (vb - particle_velocity) + rigid
     x = np.linalg.solve(A, rhs)
+    # "condition": kappa_2(A); a backward-stable solve has relative error <= ~ kappa n eps.
     return {"phi": phi, "q": q0, "qdot": x[:n], "particle_velocity": x[n], "impulse": x[n + 1],
-            "beam_velocity": vb}
+            "beam_velocity": vb, "condition": float(np.linalg.cond(A))}
 
 
 def integrate(quad, K, q0, qdot0, duration, rtol=1e-12, atol=1e-14):
@@ -137,23 +138,33 @@ def harmonic_sum(a, b, freq, chunk=4096):
     return f
 
 
-def long_window_max_abs(a, b, freq, duration, per_period=16, keep=2e-3):
-    """max |f| of a harmonic sum over a long window: direct sin/cos samples, then Newton.
+def harmonic_max_abs(a, b, freq, duration, per_period=16):
+    """max |f| of a harmonic sum over a window: direct sin/cos samples, then Newton.
 
-    ``per_period`` samples per period of the fastest mode; every local maximum of the
-    samples within ``keep`` (relative) of the best is refined by Newton on f' = 0. Returns
-    (maximum, time).
+    ``per_period`` samples per period of the fastest mode (step h). On a sample interval
+    |f| <= max(|f_j|, |f_j+1|) + C h^2 / 8 with C = sum_k R_k Omega_k^2 (R_k = hypot(a_k,
+    b_k)), so the true maximum lies in an interval whose better end is within C h^2 / 8 of
+    the best sample: every such interval is searched by Newton on f' = 0 from its better
+    end, kept inside it (the search of ``bladestrike bench``'s reference, written again
+    here so that the tests do not hold the engine against the package). Returns (maximum,
+    time); the maximum is a value that f takes.
     """
     f = harmonic_sum(a, b, freq)
-    t = np.linspace(0.0, duration, int(duration * freq.max() / (2 * np.pi) * per_period) + 1)
+    count = int(math.ceil(duration * freq.max() / (2 * np.pi) * per_period))
+    t = np.linspace(0.0, duration, count + 1)
+    h = t[1] - t[0]
     y = np.abs(f(t))
-    local = np.flatnonzero((y[1:-1] >= y[:-2]) & (y[1:-1] >= y[2:])) + 1
-    s = t[local[y[local] >= y.max() * (1 - keep)]]
+    slack = float(np.sum(np.hypot(a, b) * freq**2)) * h * h / 8
+    ends = np.maximum(y[:-1], y[1:])
+    cols = np.flatnonzero(ends >= y.max() - slack)
+    lo = t[cols]
+    s = np.where(y[cols] >= y[cols + 1], lo, lo + h)
     for _ in range(30):
         x = np.outer(s, freq)
         d1 = (np.cos(x) * (freq * b) - np.sin(x) * (freq * a)).sum(1)
         d2 = -(np.cos(x) * (freq**2 * a) + np.sin(x) * (freq**2 * b)).sum(1)
-        s = np.clip(s - d1 / d2, 0.0, duration)
+        step = np.where(d2 != 0.0, -d1 / np.where(d2 != 0.0, d2, 1.0), 0.0)
+        s = np.clip(s + step, lo, lo + h)
     cand = np.concatenate([t[[int(np.argmax(y))]], s])
     v = np.abs(f(cand))
     j = int(np.argmax(v))

@@ -9,7 +9,7 @@ windows of a microsecond and of 1e4 periods.
 References (tests/reference.py): ``post_impact_state`` (eqs. 10, 14, 15 as one numpy linear
 solve, mpmath eigenfunctions), ``integrate`` (DOP853 on M q'' + K q = 0),
 ``output_harmonics`` / ``harmonic_sum`` (scipy.linalg.eigh, numpy sin/cos), ``dense_max_abs``,
-``long_window_max_abs`` and ``taylor_output`` (Taylor series in M^-1 K, no eigenvectors).
+``harmonic_max_abs`` and ``taylor_output`` (Taylor series in M^-1 K, no eigenvectors).
 Closed forms: phi_i(L) = 2 (-1)^(i+1), phi_i''(0) = 2 b_i^2 (xi-derivative), the string
 limit of the rotating beam, the energy balance of a restitution impact.
 """
@@ -24,7 +24,7 @@ from reference import (
     dense_max_abs,
     harmonic_sum,
     integrate,
-    long_window_max_abs,
+    harmonic_max_abs,
     output_harmonics,
     post_impact_state,
     taylor_output,
@@ -552,7 +552,7 @@ def test_ten_thousand_periods_flapwise_strike_has_no_drift():
     ref = post_impact_state(sol.quad, sol.stiffness, 5.0, 3.0, 0.05, 0.8, "flapwise", q0,
                             qdot0, -3.0)
     a, b, freq = output_harmonics(sol.quad, sol.stiffness, ref["q"], ref["qdot"], _tip_row(n))
-    best, _ = long_window_max_abs(a, b, freq, window)
+    best, _ = harmonic_max_abs(a, b, freq, window)
     # The two eigendecompositions' frequencies differ by dOmega_k (~1e-14 relative): over the
     # window the two responses may drift apart by sum_k R_k |dOmega_k| window; on top,
     # 1e-11 of the peak for amplitudes and rounding.

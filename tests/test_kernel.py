@@ -7,10 +7,19 @@ from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.kernels.free import spectrum
 from bladestrike.kernels.peak import peak_abs
 from bladestrike.modes import mode_shapes
-from reference import dense_max_abs, integrate, post_impact_state
+from bounds import EPS, harmonic_rounding, peak_noise
+from reference import (
+    dense_max_abs,
+    harmonic_max_abs,
+    integrate,
+    output_harmonics,
+    post_impact_state,
+)
 
-#: The kernel's default peak tolerance.
-RTOL = 1e-6
+from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
+
+#: reference.integrate's relative tolerance (DOP853).
+IVP_RTOL = 1e-12
 
 
 def undamped(freq):
@@ -24,6 +33,12 @@ def _harmonic(a, b, freq):
     return f
 
 
+def _slack(a, b, freq, duration):
+    # What two double evaluations of |y| at one time may differ by (the phase Omega_k t
+    # rounded: ~1e-12 R_k at 1.3e4 rad) plus the search's certified rounding allowance.
+    return harmonic_rounding(a, b, freq, duration) + peak_noise(a, b)
+
+
 @pytest.mark.parametrize("n,duration", [(1, 3.0), (3, 0.01), (7, 5.0), (20, 2.0), (7, 60.0)])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_peak_against_dense_oversampled_evaluation(n, duration, seed):
@@ -34,13 +49,16 @@ def test_peak_against_dense_oversampled_evaluation(n, duration, seed):
     a = rng.normal(size=n) / freq
     b = rng.normal(size=n) / freq
     f = _harmonic(a, b, freq)
-    # 200 samples per period of the fastest mode, then a bounded refinement.
-    samples = int(duration * freq.max() / (2 * np.pi) * 200) + 1001
-    ref, tref = dense_max_abs(f, duration, samples)
+    # The reference: 64 samples per fastest period, Newton in every interval that can hold
+    # the maximum (reference.harmonic_max_abs); a value f takes, at the true maximum.
+    ref, _ = harmonic_max_abs(a, b, freq, duration, per_period=64)
     peak, tau, _ = peak_abs(a, b, undamped(freq), duration, RTOL)
-    assert peak <= ref * (1 + 1e-12)              # never above the true maximum
-    assert peak >= ref * (1 - RTOL)               # and within the certified tolerance
-    assert abs(f(tau)[0]) == pytest.approx(peak, rel=1e-14)   # the value is attained at tau
+    slack = _slack(a, b, freq, duration)
+    # The certificate (kernels/peak.py): a value of |y|, so not above the maximum, and
+    # M >= max / (1 + rtol) - noise; both up to the phase rounding of the two evaluations.
+    assert peak <= ref + slack
+    assert peak >= ref / (1 + RTOL) - slack
+    assert abs(abs(f(tau)[0]) - peak) <= slack   # the value is attained at tau
     assert 0.0 <= tau <= duration
 
 
@@ -51,11 +69,12 @@ def test_peak_tolerance_is_not_a_grid_artefact():
     a = np.zeros(7)
     b = 1.0 / freq
     f = _harmonic(a, b, freq)
-    ref, _ = dense_max_abs(f, 5.0, 3_000_001)
+    ref, _ = harmonic_max_abs(a, b, freq, 5.0, per_period=64)
     grid = np.linspace(0, 5.0, int(5.0 * 465 / (2 * np.pi) * 12))
     assert (ref - np.abs(f(grid)).max()) / ref > 5 * RTOL
     peak, _, _ = peak_abs(a, b, undamped(freq), 5.0, 1e-10)
-    assert abs(peak - ref) / ref < 1e-10
+    slack = _slack(a, b, freq, 5.0)
+    assert ref / (1 + 1e-10) - slack <= peak <= ref + slack
 
 
 def test_peak_at_window_edge_and_degenerate_inputs():
@@ -63,7 +82,7 @@ def test_peak_at_window_edge_and_degenerate_inputs():
     a = np.array([0.0, 0.0])
     b = np.array([1.0, 0.0])  # sin(t): increasing on [0, 1]
     peak, tau, _ = peak_abs(a, b, undamped(freq), 1.0, RTOL)
-    assert tau == 1.0 and peak == pytest.approx(np.sin(1.0), rel=1e-15)
+    assert tau == 1.0 and abs(peak - np.sin(1.0)) <= _slack(a, b, freq, 1.0)
     peak, tau, _ = peak_abs(np.zeros(2), np.zeros(2), undamped(freq), 1.0, RTOL)
     assert peak == 0.0 and tau == 0.0
 
@@ -99,23 +118,39 @@ def test_strike_against_solve_ivp(case):
     samples = int(window * sol.frequencies.max() / (2 * np.pi) * 100) + 2001
     tip_max, tip_t = dense_max_abs(tip, window, samples)
     root_max, root_t = dense_max_abs(root, window, samples)
-    # DOP853 at rtol 1e-12 is good to ~1e-9 relative over these windows.
-    assert r.max_tip_deflection == pytest.approx(tip_max, rel=RTOL + 1e-8)
-    assert r.max_root_moment == pytest.approx(root_max, rel=RTOL + 1e-8)
-    assert r.time_of_max == pytest.approx(1.0 + tip_t, abs=1e-4)
-    assert r.time_of_max_root_moment == pytest.approx(1.0 + root_t, abs=1e-4)
+    # DOP853's local error is held below rtol |y| per step; this linear conservative system
+    # does not amplify it (its propagator is an isometry in the energy norm), so the global
+    # error is at most steps * rtol relative: 4e-9 .. 1.8e-8 here.
+    ivp_err = ivp.t.size * IVP_RTOL
+    assert r.max_tip_deflection == pytest.approx(tip_max, rel=RTOL + ivp_err)
+    assert r.max_root_moment == pytest.approx(root_max, rel=RTOL + ivp_err)
+    # Times of isolated maxima: a value within delta of the maximum y* lies within
+    # sqrt(2 delta y* / |y''|) of its time; the kernel's value is within RTOL, the
+    # reference's interpolant within ivp_err.
+    for got, value, at, row in ((r.time_of_max, tip_max, tip_t, tip_row),
+                                (r.time_of_max_root_moment, root_max, root_t, root_row)):
+        ha, hb, hf = output_harmonics(sol.quad, sol.stiffness, ref["q"], ref["qdot"], row)
+        curvature = abs(np.sum(hf**2 * (ha * np.cos(hf * at) + hb * np.sin(hf * at))))
+        assert got == pytest.approx(1.0 + at,
+                                    abs=np.sqrt(2 * (RTOL + ivp_err) * value / curvature))
     t = np.linspace(0.0, window, 57)
     np.testing.assert_allclose(r.tip_deflection(1.0 + t), tip(t), rtol=0,
-                               atol=1e-8 * tip_max)
-    np.testing.assert_allclose(r.root_moment(1.0 + t), root(t), rtol=0, atol=1e-8 * root_max)
+                               atol=ivp_err * tip_max)
+    np.testing.assert_allclose(r.root_moment(1.0 + t), root(t), rtol=0,
+                               atol=ivp_err * root_max)
     x = np.linspace(0.0, beam.length, 11)
     shape_row = mode_shapes(n, x / beam.length)[0].T
     np.testing.assert_allclose(r.shape(x, 1.0 + window / 3), shape_row @ ivp.sol(window / 3)[:n],
-                               rtol=0, atol=1e-8 * tip_max)
-    # Vibration energy after impact: 1/2 qdot+^T M qdot+ + 1/2 q^T K q (numpy, from the reference).
+                               rtol=0, atol=ivp_err * tip_max)
+    # Vibration energy after impact: 1/2 qdot+^T M qdot+ + 1/2 q^T K q (numpy, from the
+    # reference). The reference state solves an (n + 2) system of condition kappa to
+    # kappa (n + 2) eps, doubled in a quadratic form; the kernel's modal sum departs from
+    # the quadratic form by V^T M V - I (3 n eps, bounds.eigenvalue_error_bound), and both
+    # sums of n^2 products by n eps each.
     energy = 0.5 * ref["qdot"] @ sol.quad.M @ ref["qdot"] + 0.5 * ref["q"] @ sol.stiffness @ ref["q"]
-    assert r.energy == pytest.approx(energy, rel=1e-10)
-    assert r.modal_energy().sum() == pytest.approx(energy, rel=1e-10)
+    energy_rtol = (2 * ref["condition"] * (n + 2) + 5 * n) * EPS
+    assert r.energy == pytest.approx(energy, rel=energy_rtol)
+    assert r.modal_energy().sum() == pytest.approx(energy, rel=energy_rtol)
 
 
 def test_response_zero_before_impact(paper_solution):
@@ -164,35 +199,35 @@ def test_batched_series_equals_dense_numpy_closed_form(paper_solution):
     coef = paper_solution.shape_coefficients(x)
     got = response_series(paper_solution, r["modal"], coef, tau)
     for s in range(5):
-        eta = (r["modal"][s, 0][:, None] * np.cos(w[:, None] * tau)
-               + (r["modal"][s, 1] / w)[:, None] * np.sin(w[:, None] * tau))
-        np.testing.assert_allclose(got[s], coef @ eta, rtol=1e-12, atol=1e-15)
-    # The tip row equals the tip coefficients (phi(L) V).
-    np.testing.assert_allclose(coef[2], paper_solution.tip_coefficients, rtol=1e-12)
+        eta0, etadot0 = r["modal"][s]
+        eta = (eta0[:, None] * np.cos(w[:, None] * tau)
+               + (etadot0 / w)[:, None] * np.sin(w[:, None] * tau))
+        for p in range(3):
+            # Two evaluations of one harmonic sum (bounds.harmonic_rounding).
+            bound = harmonic_rounding(coef[p] * eta0, coef[p] * etadot0 / w, w, tau.max())
+            assert np.max(np.abs(got[s, p] - coef[p] @ eta)) <= bound
+    # The tip row equals the tip coefficients (phi(L) V): the same mode values times V,
+    # summed in another order (n eps |phi(L)| |V|).
+    tip = paper_solution.tip_coefficients
+    ends = mode_shapes(7, np.array([1.0]))[0][:, 0]
+    assert np.all(np.abs(coef[2] - tip) <= 7 * EPS * (np.abs(ends) @ np.abs(paper_solution.vectors)))
 
 
 def test_long_window_of_ten_thousand_periods_has_no_phasor_drift():
     # 1e4 periods of the slowest mode: the grid phasors are advanced segment by segment
     # (re-anchored every 64 segments). A drift would make the search miss the true maximum
     # or report a value the response does not take; both are checked against a direct
-    # numpy evaluation: 16 samples per fastest period, where a sample is within
-    # D2 h^2 / 8 = 6.3e-4 of any maximum next to it (D2 = sum R_k Omega_k^2), then Newton
-    # from every local maximum within 2e-3 of the best sample.
+    # numpy evaluation (reference.harmonic_max_abs: 16 samples per fastest period, Newton in
+    # every interval that can hold the maximum). Phases reach 1.1e6 rad, so two evaluations
+    # of one value may differ by ~eps Omega_k t R_k (bounds.harmonic_rounding: 5e-11 here).
     freq = np.array([1.0, 6.27, 17.5])
     a = np.array([0.3, -0.05, 0.01])
     b = np.array([0.7, 0.04, -0.02])
     duration = 1e4 * 2 * np.pi / freq[0]
     peak, tau, _ = peak_abs(a, b, undamped(freq), duration, RTOL)
     f = _harmonic(a, b, freq)
-    t = np.linspace(0.0, duration, int(duration * freq.max() / (2 * np.pi) * 16) + 1)
-    y = np.concatenate([np.abs(f(c)) for c in np.array_split(t, 32)])
-    local = np.flatnonzero((y[1:-1] >= y[:-2]) & (y[1:-1] >= y[2:])) + 1
-    s = t[local[y[local] >= y.max() * (1 - 2e-3)]]
-    for _ in range(30):
-        d1 = (freq * (b * np.cos(np.outer(s, freq)) - a * np.sin(np.outer(s, freq)))).sum(1)
-        d2 = -(freq**2 * (a * np.cos(np.outer(s, freq)) + b * np.sin(np.outer(s, freq)))).sum(1)
-        s = s - d1 / d2
-    best = max(y.max(), np.abs(f(s)).max())
-    assert peak <= best * (1 + 1e-12)
-    assert peak >= best * (1 - RTOL)
-    assert abs(f(tau)[0]) == pytest.approx(peak, rel=1e-12)
+    best, _ = harmonic_max_abs(a, b, freq, duration)
+    slack = _slack(a, b, freq, duration)
+    assert peak <= best + slack
+    assert peak >= best / (1 + RTOL) - slack
+    assert abs(abs(f(tau)[0]) - peak) <= slack

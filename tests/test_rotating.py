@@ -3,10 +3,10 @@
 import mpmath
 import numpy as np
 import pytest
+from bounds import EPS, eigenvalue_error_bound
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution
 from bladestrike.modes import cantilever_roots
-from bladestrike.rotating import _REFINE_MIN
 
 #: Unit beam: sqrt(rho L^4 / EI) = 1 s, so omega [rad/s] is the dimensionless speed gamma
 #: and the frequencies [rad/s] are the dimensionless frequencies of the tables.
@@ -40,30 +40,6 @@ HAMZA_CHERIF_2004 = {2: 4.1373, 4: 5.5850, 6: 7.3603, 8: 9.2568, 10: 11.2023, 50
 RITZ_40 = 1e-5
 #: 30 modes, gamma <= 10, mode 1: f(30) - f(200) <= 7.3e-7.
 RITZ_30 = 2e-6
-
-
-def _refined_block(n, i):
-    # Size of the last span mode i (0-based) is re-solved in by generalized_eigh: n, then
-    # n // 2, n // 4, ... while >= _REFINE_MIN.
-    m, block = n, n
-    while m >= _REFINE_MIN:
-        if i < m:
-            block = m
-        m //= 2
-    return block
-
-
-def eigenvalue_error_bound(lam):
-    """Absolute error bound of the engine's eigenvalues lam (ascending, n of them).
-
-    Mode i is last solved in the span of the lowest m vectors (m = n for the top half):
-    forming the projected pencil costs 2n-term sums against |W|^T |K| |W| ~ lambda_m, and
-    the reduced eigh is backward stable to ~ m eps lambda_m, so |d lambda_i| <= 3 n eps
-    lambda_m (derivation in test_low_frequencies_of_many_modes_to_round_off_against_mpmath).
-    """
-    n = len(lam)
-    block = np.array([_refined_block(n, i) for i in range(n)])
-    return 3 * n * np.finfo(float).eps * np.asarray(lam)[block - 1]
 
 
 @pytest.mark.parametrize("gamma", sorted(WRIGHT_1982))
@@ -101,7 +77,7 @@ def test_zero_speed_gives_cantilever_frequencies():
     # quadrature.py), whose diagonal sums of N = 960 positive terms carry <= N eps relative
     # error. Plus the eigen-solve (eigenvalue_error_bound); halved for the square root.
     lam = b**4
-    rtol = 0.5 * (eigenvalue_error_bound(lam) / lam + 960 * np.finfo(float).eps)
+    rtol = 0.5 * (eigenvalue_error_bound(lam) / lam + 960 * EPS)
     assert np.all(np.abs(sol.frequencies / b**2 - 1) <= rtol)
 
 
@@ -113,7 +89,7 @@ def test_chordwise_identity(n, omega):
     f = rotating_solution(PAPER_BEAM, n, omega, "flapwise").frequencies
     # Each solve within eigenvalue_error_bound; K_chord = fl(K_flap - omega^2 M) differs
     # from the exact difference by eps |K_chord| entrywise (|d lambda| <= eps lambda_flap).
-    eps = np.finfo(float).eps
+    eps = EPS
     atol = (eigenvalue_error_bound(c**2) + eigenvalue_error_bound(f**2) + eps * f**2
             + 2 * eps * f**2)              # the squares and the subtraction
     assert np.all(np.abs(c**2 - (f**2 - omega**2)) <= atol)
@@ -124,7 +100,7 @@ def test_modes_are_mass_orthonormal_and_solve_the_eigenproblem():
     sol = rotating_solution(beam, 15, 60.0)
     M = sol.quad.M
     V = sol.vectors
-    eps = np.finfo(float).eps
+    eps = EPS
     # The derivations of test_low_frequencies_of_many_modes_to_round_off_against_mpmath,
     # normwise: M-orthonormal to 3 n eps || |V|^T |M| |V| ||, and each mode's residual
     # within 3 n eps (|| |K| || + lambda_i || |M| ||) ||v_i||, the backward error of the
@@ -167,14 +143,10 @@ def test_solution_is_cached():
 def test_low_frequencies_of_many_modes_to_round_off_against_mpmath():
     # The same K(omega) and M solved in mpmath at 30 digits (Cholesky reduction, Jacobi
     # eigsy): the exact eigenvalues of the double-precision matrices the engine was given.
-    # Bound (derived, not measured): mode i is last re-solved in the span W of the lowest m
-    # vectors. Forming W^T K W sums 2n products per entry, with |W|^T |K| |W| ~ lambda_m
-    # (K is diagonally dominant; checked 1.0006 lambda_m here), and the reduced symmetric
-    # eigh of that m x m pencil (W^T M W ~ I) is backward stable with error ~ m eps
-    # lambda_m: |d lambda_i| <= (2n + m) eps lambda_m <= 3 n eps lambda_m. The Ritz error of
-    # the span itself is of second order, (eps lambda_2m / gap)^2 lambda_n, below 1e-20
-    # here. The frequency's relative error is half the eigenvalue's, plus 2 ulp for the
-    # square root and the rounding of the mpmath value:
+    # Bound (derived, not measured; bounds.eigenvalue_error_bound): mode i is last
+    # re-solved in the span of the lowest m vectors, |d lambda_i| <= 3 n eps lambda_m. The
+    # frequency's relative error is half the eigenvalue's, plus 2 ulp for the square root
+    # and the rounding of the mpmath value:
     #     |Omega_i / ref_i - 1| <= eps (3 n / 2 lambda_m / lambda_i + 2).
     # A single eigh of the full pencil has lambda_m = lambda_n (~5e5 lambda_2 here) and
     # misses this bound on modes 2..4 by 10x-50x (measured 37,000 ulp on mode 2).
@@ -187,10 +159,9 @@ def test_low_frequencies_of_many_modes_to_round_off_against_mpmath():
         A = Li * K * Li.T
         ref = np.sort([float(mpmath.sqrt(x)) for x in mpmath.eigsy((A + A.T) / 2,
                                                                    eigvals_only=True)])
-    eps = np.finfo(float).eps
+    eps = EPS
     lam = ref**2
-    block = np.array([_refined_block(n, i) for i in range(n)])
-    bound = eps * (1.5 * n * lam[block - 1] / lam + 2.0)
+    bound = 0.5 * eigenvalue_error_bound(lam) / lam + 2 * eps
     err = np.abs(sol.frequencies / ref - 1.0)
     assert np.all(err <= bound), (err / bound).max()
     V = sol.vectors

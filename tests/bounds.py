@@ -1,0 +1,70 @@
+"""Error bounds that the tests' tolerances are derived from (one place, each with its reason).
+
+A tolerance in the suite is one of: a bound from here, a truncation bound of a reference
+(its integrator's tolerance, a series remainder, a discretisation order), the certified
+tolerance of the peak search, or the printed precision of a published value. No tolerance
+is a value measured on one machine.
+
+eps is the double-precision machine epsilon 2^-52 (the unit roundoff is eps / 2).
+"""
+
+import numpy as np
+
+from bladestrike.kernels.peak import ROUNDOFF_FACTOR
+from bladestrike.rotating import _REFINE_MIN
+
+EPS = np.finfo(float).eps
+
+
+def refined_block(n, i):
+    """Size of the last span in which mode i (0-based) of n is re-solved by the engine.
+
+    bladestrike.rotating.generalized_eigh solves all n, then re-solves the lowest n // 2,
+    n // 4, ... while the block has at least ``_REFINE_MIN`` vectors.
+    """
+    m, block = n, n
+    while m >= _REFINE_MIN:
+        if i < m:
+            block = m
+        m //= 2
+    return block
+
+
+def eigenvalue_error_bound(lam):
+    """Absolute error bound of the engine's eigenvalues ``lam`` (ascending, n of them).
+
+    Mode i is last solved in the span W of the lowest m vectors. Forming W^T K W sums 2n
+    products per entry against |W|^T |K| |W| ~ lambda_m (K is diagonally dominant in the
+    cantilever basis: 1.0006 lambda_m measured for the paper beam), and the reduced
+    symmetric eigh (W^T M W ~ I) is backward stable to ~ m eps lambda_m; the Ritz error of
+    the computed span is of second order (eps lambda_2m / gap)^2 lambda_n. Hence
+    |d lambda_i| <= (2n + m) eps lambda_m <= 3 n eps lambda_m.
+    """
+    lam = np.asarray(lam, float)
+    n = len(lam)
+    block = np.array([refined_block(n, i) for i in range(n)])
+    return 3 * n * EPS * lam[block - 1]
+
+
+def harmonic_rounding(a, b, freq, t):
+    """Bound on |y1 - y2| for two double-precision evaluations of one harmonic sum at t.
+
+    y(t) = sum_k a_k cos(Omega_k t) + b_k sin(Omega_k t). Each evaluation forms the phase
+    Omega_k t with a relative error eps / 2 (absolute eps / 2 |Omega_k t|) and sin, cos to
+    about 1 ulp, so each term is off by at most R_k (eps / 2 |Omega_k t| + eps), R_k =
+    hypot(a_k, b_k); the sums add n eps sum R_k. Two evaluations: twice that. Phases reach
+    1e4 rad in a 60 s window, where this is ~1e-12 R_k: far above a few ulp of y.
+    """
+    R = np.hypot(a, b)
+    t = np.max(np.abs(np.atleast_1d(t)))
+    return EPS * float(np.sum(R * (np.abs(freq) * t + 2.0)) + 2 * len(R) * np.sum(R))
+
+
+def peak_noise(a, b):
+    """The peak search's rounding allowance ROUNDOFF_FACTOR n eps sum_k R_k (kernels/peak.py).
+
+    The search's certificate: M is a value of |y| and M >= max|y| / (1 + rtol) - noise. The
+    phase rounding of :func:`harmonic_rounding` is not in ``noise``; tests add both.
+    """
+    R = np.hypot(a, b)
+    return ROUNDOFF_FACTOR * len(R) * EPS * float(np.sum(R))
