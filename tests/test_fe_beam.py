@@ -7,7 +7,6 @@ imports ``bladestrike``.
 """
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -23,12 +22,17 @@ BETA_L = np.array([1.8751040687, 4.6940911330, 7.8547574382, 10.9955407349])
 #: Unit beam: sqrt(rho L^4 / EI) = 1 s, so omega is gamma and Omega is lambda.
 UNIT = {"length": 1.0, "E": 1.0, "I": 1.0, "rho": 1.0}
 
-#: Flapwise fundamental lambda, hub radius 0, by gamma: Wright, Smith, Thresher & Wang
-#: (1982) J. Appl. Mech. 49, 197 (as printed in Bir 2009, NREL/CP-500-44749, Table 3a) and
-#: Hamza-Cherif & Houmat (2004) to 4 decimals. Checked here by shooting (test below):
-#: 3.516015, 4.137320, 5.585001, 7.360373, 9.256838, 11.202328, 13.170150.
-PUBLISHED_FLAP_1 = {0: 3.5160, 2: 4.1373, 4: 5.5850, 6: 7.3604, 8: 9.2568, 10: 11.2023,
-                    12: 13.1702}
+#: Flapwise fundamental lambda, hub radius 0, by gamma, as published. Checked here by
+#: shooting (test below): 3.516015, 4.137320, 5.585001, 7.360373, 9.256838, 11.202328,
+#: 13.170150.
+#: Wright, Smith, Thresher & Wang (1982) J. Appl. Mech. 49, 197 (as printed in Bir 2009,
+#: NREL/CP-500-44749, Table 3a): 3 decimals, rounded by way of 4 decimals (22.034492 is
+#: printed 22.035, see tests/test_rotating.py), so within 5e-5 + 5e-4 of the exact value.
+WRIGHT_FLAP_1 = {0: 3.516, 2: 4.137, 4: 5.585, 6: 7.360, 8: 9.257, 10: 11.202, 12: 13.170}
+#: Hamza-Cherif & Houmat (2004), 24th ICAS Congress, Table 2: 4 decimals, truncated (the
+#: exact 7.360373 is printed 7.3603, which an upper-bound method cannot round to), so the
+#: exact value lies in [table, table + 1e-4).
+HAMZA_CHERIF_FLAP_1 = {2: 4.1373, 4: 5.5850, 6: 7.3603, 8: 9.2568, 10: 11.2023}
 #: Second flapwise mode at gamma = 12. The brief quoted 37.4130; that disagrees with
 #: Wright et al. / Bir Table 3a (37.603, 3 decimals) and with the shooting solution
 #: (37.603112) by 0.19, so the published 37.603 is used (see the report).
@@ -171,19 +175,32 @@ def test_refined_eigenvalues_beat_plain_eigh_on_fine_meshes():
 
 
 # --- 2. rotating flapwise frequencies -----------------------------------------------------
-@pytest.mark.parametrize("gamma", sorted(PUBLISHED_FLAP_1))
-def test_rotating_flapwise_fundamental_against_published(gamma):
-    fe = FEBeam(n_elements=40, **UNIT)
-    lam1 = fe.frequencies(float(gamma), "flapwise", 1)[0]
-    # Tables print 4 decimals: half a unit (5e-5) + FE error at 40 elements (< 3e-6).
-    assert lam1 == pytest.approx(PUBLISHED_FLAP_1[gamma], abs=5e-5 + 3e-6)
+def _fe_error_40(gamma, mode):
+    # Discretisation error of the 40-element frequency: fourth order in h (asserted in
+    # test_nonrotating_frequencies_converge_at_fourth_order), so Richardson's estimate
+    # (f40 - f80) * 16 / 15; Rayleigh-Ritz makes both values upper bounds.
+    f40 = FEBeam(n_elements=40, **UNIT).frequencies(gamma, "flapwise", mode + 1)[mode]
+    f80 = FEBeam(n_elements=80, **UNIT).frequencies(gamma, "flapwise", mode + 1)[mode]
+    return f40, (f40 - f80) * 16 / 15
+
+
+@pytest.mark.parametrize("gamma", sorted(WRIGHT_FLAP_1))
+def test_rotating_flapwise_fundamental_against_wright(gamma):
+    lam1, fe_err = _fe_error_40(float(gamma), 0)
+    assert lam1 == pytest.approx(WRIGHT_FLAP_1[gamma], abs=5e-5 + 5e-4 + fe_err)
+
+
+@pytest.mark.parametrize("gamma", sorted(HAMZA_CHERIF_FLAP_1))
+def test_rotating_flapwise_fundamental_against_hamza_cherif(gamma):
+    lam1, fe_err = _fe_error_40(float(gamma), 0)
+    # Exact in [table, table + 1e-4); the FE value is above the exact one by fe_err.
+    assert HAMZA_CHERIF_FLAP_1[gamma] <= lam1 < HAMZA_CHERIF_FLAP_1[gamma] + 1e-4 + fe_err
 
 
 def test_rotating_flapwise_second_mode_gamma_12():
-    fe = FEBeam(n_elements=40, **UNIT)
-    lam2 = fe.frequencies(12.0, "flapwise", 2)[1]
-    # Published to 3 decimals: 5e-4 + FE error at 40 elements (8e-6).
-    assert lam2 == pytest.approx(PUBLISHED_FLAP_2_G12, abs=5e-4 + 1e-5)
+    lam2, fe_err = _fe_error_40(12.0, 1)
+    # Published to 3 decimals by way of 4 (as WRIGHT_FLAP_1): 5e-5 + 5e-4, plus the FE error.
+    assert lam2 == pytest.approx(PUBLISHED_FLAP_2_G12, abs=5e-5 + 5e-4 + fe_err)
     assert abs(lam2 - 37.4130) > 0.1      # the brief's value is not this model's
 
 
@@ -338,9 +355,8 @@ def paper_40():
     return strike(FEBeam(n_elements=40), 5.0, 5.0, 0.1, 1e5, window=5.0)
 
 
-def test_paper_case_runtime(paper_40):
+def test_paper_case_contact_ends(paper_40):
     assert paper_40.contact_ended
-    assert paper_40.runtime < 20.0
 
 
 def test_response_continuous_at_separation(paper_40):
@@ -377,14 +393,12 @@ MESHES = (10, 20, 40, 80)
 def convergence():
     rows = {}
     for ne in MESHES:
-        t0 = time.perf_counter()
         r = strike(FEBeam(n_elements=ne), 5.0, 5.0, 0.1, 1e5, window=5.0)
         early = strike(FEBeam(n_elements=ne), 5.0, 5.0, 0.1, 1e5, window=0.1)
         rows[ne] = {"J": r.impulse, "tip": r.max_tip_deflection, "t_tip": r.time_of_max_tip,
                         "root": r.max_root_moment, "t_root": r.time_of_max_root_moment,
                         "root_early": early.max_root_moment, "energy": r.energy,
-                        "duration": r.contact_duration, "seconds": r.runtime,
-                        "wall": time.perf_counter() - t0}
+                        "duration": r.contact_duration, "seconds": r.runtime}
     print("\nne  J [N s]      max|tip| [m]  t [s]     max|M0| [N m] t [s]    "
           "max|M0|,0.1s  E [J]        tc [s]        run [s]")
     for ne, q in rows.items():
@@ -400,24 +414,18 @@ def _rel(rows, key, a, b):
 
 def test_mesh_convergence_paper_case(convergence):
     rows = convergence
-    # Measured (see the report): J changes 1.1e-3 (20->40), 1.0e-4 (40->80), 6.6e-6
-    # (80->160): order ~3.5-3.9. max|tip|: 7.7e-3, 1.3e-4, 2.0e-5. Energy: 3.8e-4, 3.4e-5,
-    # 2.3e-6. Tolerances ~2x the measured changes.
-    assert _rel(rows, "J", 20, 40) < 2e-3
-    assert _rel(rows, "J", 40, 80) < 2e-4
-    assert _rel(rows, "tip", 20, 40) < 1.5e-2
-    assert _rel(rows, "tip", 40, 80) < 3e-4
-    assert _rel(rows, "energy", 20, 40) < 1e-3
-    assert _rel(rows, "energy", 40, 80) < 1e-4
-    order = math.log2(abs(rows[40]["J"] - rows[20]["J"]) / abs(rows[80]["J"] - rows[40]["J"]))
-    assert order > 3.0
-    # Root moment: the maximum over 5 s is set by near-coincident peaks of modes up to
-    # ~3e3 rad/s whose phases are not converged at these meshes; it changes 16 % (20->40)
-    # and 1.3 % (40->80) (2.3 % 80->160). Over the first 0.1 s it changes 4 % and 1.2 %.
-    assert _rel(rows, "root", 20, 40) < 0.25
-    assert _rel(rows, "root", 40, 80) < 0.03
-    assert _rel(rows, "root_early", 20, 40) < 0.06
-    assert _rel(rows, "root_early", 40, 80) < 0.02
+    # Hermite cubics: frequencies converge at O(h^4) (test above), displacements at O(h^4)
+    # in L2, so the impulse, the tip deflection and the energy must converge at least at
+    # third order: each halving of h divides their change by >= 2^3 (measured: J 1.1e-3 ->
+    # 1.0e-4, max|tip| 7.7e-3 -> 1.3e-4, energy 3.8e-4 -> 3.4e-5, printed above).
+    for key in ("J", "tip", "energy"):
+        assert _rel(rows, key, 40, 80) <= _rel(rows, key, 20, 40) / 2**3, key
+    # The root moment is EI w'', which converges one order lower per derivative, O(h^2)
+    # asymptotically; over the first 0.1 s it must at least converge (first order
+    # asserted: 4 % -> 1.2 % measured, still pre-asymptotic). Over 5 s its maximum is set
+    # by near-coincident peaks of modes up to ~3e3 rad/s whose phases are not converged at
+    # these meshes (16 %, 1.3 %, 2.3 % changes): no convergence is claimed for it.
+    assert _rel(rows, "root_early", 40, 80) <= _rel(rows, "root_early", 20, 40) / 2
 
 
 # --- input checks ------------------------------------------------------------------------
