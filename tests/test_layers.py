@@ -12,6 +12,10 @@ import pytest
 
 import bladestrike
 import bladestrike.kernels
+import bladestrike.kernels.batch
+import bladestrike.kernels.contact
+import bladestrike.kernels.pulse
+import bladestrike.kernels.restitution
 from bladestrike.outputs import COLUMNS, STRIKE_COLUMNS, markdown_table
 
 PACKAGE = Path(bladestrike.__file__).parent
@@ -103,16 +107,20 @@ def _compiled(call):
     return json.loads(done.stdout)
 
 
-def test_a_restitution_strike_compiles_no_other_model_and_no_parallel_code():
-    used = _compiled("strike(sol, 4.0, 0.1, 0.5)")
-    assert set(used) == {"batch", "restitution"}
-    assert "setup_batch" not in used["batch"] and "finish_batch" not in used["batch"]
+@pytest.mark.parametrize("call", ["strike(sol, 4.0, 0.1, 0.5)",
+                                  "strike_many(sol, [1.0] * 500, 0.1, 0.5)"])
+def test_a_restitution_strike_or_batch_compiles_no_other_model(call):
+    assert set(_compiled(call)) == {"batch", "restitution"}
 
 
-def test_a_restitution_batch_compiles_no_other_model():
-    used = _compiled("strike_many(sol, [1.0] * 500, 0.1, 0.5)")
-    assert set(used) == {"batch", "restitution"}
-    assert {"setup_batch", "finish_batch"} <= set(used["batch"])
+def test_the_strike_path_has_no_parallel_kernels():
+    # numba's parallel back end costs seconds of compilation a kernel: the strike batch's
+    # stages are serial kernels that the Python layer runs on threads.
+    for module in (bladestrike.kernels.batch, bladestrike.kernels.restitution,
+                   bladestrike.kernels.contact, bladestrike.kernels.pulse):
+        for name, value in vars(module).items():
+            if isinstance(value, numba.core.registry.CPUDispatcher):
+                assert not value.targetoptions.get("parallel"), (module.__name__, name)
 
 
 @pytest.mark.parametrize("model, other", [("contact", "pulse"), ("pulse", "contact")])

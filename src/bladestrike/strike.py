@@ -6,20 +6,21 @@ time history and beam shapes of its free response.
 """
 
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from . import validation
 from .impact_model import ImpactModel, Recontact
 from .kernels import layouts
-from .kernels.batch import (STRIKES_PER_BLOCK, finish_batch, finish_strikes, setup_batch,
-                            setup_strikes)
-from .kernels.contact import contact_batch, contact_damping, phase_series
+from .kernels.batch import STRIKES_PER_BLOCK, finish_strikes, setup_strikes
+from .kernels.contact import contact_damping, contact_strikes, phase_series
 from .kernels.free import evaluate_series, spectrum
 from .kernels.peak import peak_tables
-from .kernels.pulse import pulse_batch, pulse_series, pulse_width
-from .kernels.restitution import restitution_batch
+from .kernels.pulse import pulse_series, pulse_strikes, pulse_width
+from .kernels.restitution import restitution_strikes
 from .kernels.sequence import sequence_batch
 from .modes import mode_shapes, mode_table
 from .outputs import COLUMNS, SEARCHES, STRIKE_COLUMNS, kernel_columns
@@ -34,8 +35,10 @@ DEFAULT_WINDOW = 5.0
 #: Peak searches that can be asked for.
 PEAKS = SEARCHES
 #: The impact stage of a strike batch, per impact model (:mod:`bladestrike.kernels.batch`).
-_IMPACT_STAGES = {"restitution": restitution_batch, "contact": contact_batch,
-                  "pulse": pulse_batch}
+_IMPACT_STAGES = {"restitution": restitution_strikes, "contact": contact_strikes,
+                  "pulse": pulse_strikes}
+#: Ranges of strikes per thread of a batch: enough to even out the strikes' unequal costs.
+_RANGES_PER_THREAD = 8
 #: Modal values per call of the batch kernels: their per-strike buffers (p, the states
 #: before and after impact: 5 n floats a strike) stay below 5 n 2^20 floats (40 MiB).
 _MODAL_VALUES_PER_CALL = 1 << 20
@@ -152,6 +155,21 @@ def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *,
     return result
 
 
+def _on_threads(count, kernel, *args):
+    # kernel(lo, hi, *args) over the strikes 0 .. count - 1, in ranges on numba's number of
+    # threads (the kernels release the GIL). Each strike is computed alone, so the values
+    # do not depend on the threads or the ranges.
+    threads = min(numba.get_num_threads(), -(-count // STRIKES_PER_BLOCK))
+    if threads <= 1:
+        kernel(0, count, *args)
+        return
+    step = max(STRIKES_PER_BLOCK, -(-count // (_RANGES_PER_THREAD * threads)))
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for done in [pool.submit(kernel, lo, min(count, lo + step), *args)
+                     for lo in range(0, count, step)]:
+            done.result()
+
+
 def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, out, modal):
     # The three stages of kernels.batch on strikes (STRIKE_ROWS, m); out and modal are
     # written (views are copied back).
@@ -166,22 +184,13 @@ def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, ou
     rows = np.empty((out.shape[0], m))
     phase_max = np.empty((0 if impact.kind == "restitution" else m, 2, 2))
     modal_rows = np.empty((modal.shape[0], 2, n))
-    setup = (_model(solution), np.ascontiguousarray(solution.vectors),
-             np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
-             np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
-    finish = (spec, coef, window, rtol, want, after, phase_max, rows, modal_rows,
-              peak_tables(spec, window))
-    if m <= STRIKES_PER_BLOCK:
-        # One block: the serial kernels (a single strike compiles no parallel code).
-        setup_strikes(0, m, *setup)
-    else:
-        setup_batch(*setup)
-    _IMPACT_STAGES[impact.kind](impact.stage_array(), spec, coef, window, strikes, p,
-                                inverse_mass, ydot, before, after, phase_max, rows)
-    if m <= STRIKES_PER_BLOCK:
-        finish_strikes(0, m, *finish)
-    else:
-        finish_batch(*finish)
+    _on_threads(m, setup_strikes, _model(solution), np.ascontiguousarray(solution.vectors),
+                np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
+                np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
+    _on_threads(m, _IMPACT_STAGES[impact.kind], impact.stage_array(), spec, coef, window,
+                strikes, p, inverse_mass, ydot, before, after, phase_max, rows)
+    _on_threads(m, finish_strikes, spec, coef, window, rtol, want, after, phase_max, rows,
+                modal_rows, peak_tables(spec, window))
     out[:] = rows
     modal[:] = modal_rows
 

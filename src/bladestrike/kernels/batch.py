@@ -21,16 +21,14 @@ inverse_mass, ydot (N,); before, after (N, 2, n) modal (eta, eta'); phase_max (N
 (0, 2, 2) for an instantaneous impact: (max |output|, time since impact) of the tip
 deflection and the root moment during the phase; out (OUT_STRIKE_ROWS or more, N).
 
-Stages 1 and 3 are serial kernels over a range of strikes with thin parallel wrappers
-(:func:`setup_batch`, :func:`finish_batch`) that run blocks of STRIKES_PER_BLOCK strikes on
-numba's threads: a batch of one block calls the serial kernels and compiles no parallel
-code.
+Every stage is a serial kernel over a range lo .. hi - 1 of the strikes, compiled without
+numba's parallel back end (its compilation cost several seconds a kernel): the Python layer
+runs ranges of STRIKES_PER_BLOCK strikes or more on threads (the kernels release the GIL),
+so a strike's values do not depend on the number of threads.
 """
 
 import numpy as np
-from numba import prange
-
-from .._jit import inline_kernel, kernel, parallel_kernel
+from .._jit import inline_kernel, kernel
 from .free import advance, vibration_energy
 from .layouts import (MODEL_HUB_RADIUS, MODEL_LENGTH, MODEL_OMEGA, MODEL_RIGID,
                       OUT_BEAM_VELOCITY, OUT_CONTACT_DURATION, OUT_ENERGY, OUT_IMPULSE,
@@ -38,8 +36,9 @@ from .layouts import (MODEL_HUB_RADIUS, MODEL_LENGTH, MODEL_OMEGA, MODEL_RIGID,
 from .modes import eval_phi_at
 from .peak import table_buffers, window_peak, workspace
 
-#: Strikes per block of the parallel loops (work buffers are allocated once per block:
-#: allocation inside the strike loop would make the threads contend for the allocator).
+#: Fewest strikes of a range run on one thread (its work buffers are allocated once per
+#: range: allocation inside the strike loop would make the threads contend for the
+#: allocator).
 STRIKES_PER_BLOCK = 64
 
 
@@ -78,6 +77,14 @@ def copy_state(eta, etadot, state):
     for k in range(eta.shape[0]):
         state[0, k] = eta[k]
         state[1, k] = etadot[k]
+
+
+@inline_kernel
+def clear_maxima(maxima):
+    """maxima (2, 2) = 0: no maximum during an impact phase yet."""
+    for w in range(2):
+        maxima[w, 0] = 0.0
+        maxima[w, 1] = 0.0
 
 
 @inline_kernel
@@ -147,17 +154,6 @@ def setup_strikes(lo, hi, model, vectors, mass_matrix, table, strikes, state, p,
         out[OUT_BEAM_VELOCITY, i] = approach
 
 
-@parallel_kernel
-def setup_batch(model, vectors, mass_matrix, table, strikes, state, p, inverse_mass, ydot,
-                before, out):
-    """:func:`setup_strikes` of every strike, in parallel over blocks of strikes."""
-    count = strikes.shape[1]
-    for blk in prange((count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK):
-        setup_strikes(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK), model,
-                      vectors, mass_matrix, table, strikes, state, p, inverse_mass, ydot,
-                      before, out)
-
-
 @kernel
 def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, out, modal,
                    tables):
@@ -219,12 +215,3 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
                 tau = phase_max[i, w, 1]
             out[row, i] = peak
             out[row + 1, i] = tau
-
-
-@parallel_kernel
-def finish_batch(spec, coef, duration, rtol, want, after, phase_max, out, modal, tables):
-    """:func:`finish_strikes` of every strike, in parallel over blocks of strikes."""
-    count = after.shape[0]
-    for blk in prange((count + STRIKES_PER_BLOCK - 1) // STRIKES_PER_BLOCK):
-        finish_strikes(blk * STRIKES_PER_BLOCK, min(count, (blk + 1) * STRIKES_PER_BLOCK), spec,
-                       coef, duration, rtol, want, after, phase_max, out, modal, tables)

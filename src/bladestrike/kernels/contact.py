@@ -45,10 +45,8 @@ import math
 
 import numpy as np
 
-from numba import prange
-
-from .._jit import kernel, parallel_kernel
-from .batch import approach_speed, copy_state, finish_impact
+from .._jit import kernel
+from .batch import approach_speed, clear_maxima, copy_state, finish_impact
 from .free import dot
 from .layouts import CONTACT_STIFFNESS, STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY
 from .roots import exp_sum, first_root, stack_buffer
@@ -444,17 +442,17 @@ def contact_impact(contact, spec, p, mass, restitution, overlap, ydot, eta0, eta
     return end, ydot_end - ydot, mass * (ydot_end - ydot), y_end - dot(p, after[0])
 
 
-@parallel_kernel
-def contact_batch(contact, spec, coef, horizon, strikes, p, inverse_mass, ydot, before, after,
-                  phase_max, out):
+@kernel
+def contact_strikes(lo, hi, contact, spec, coef, horizon, strikes, p, inverse_mass, ydot,
+                    before, after, phase_max, out):
     """Impact stage of a strike batch with the contact model.
 
-    As :func:`bladestrike.kernels.pulse.pulse_batch`, with the contact parameters
+    As :func:`bladestrike.kernels.pulse.pulse_strikes`, with the contact parameters
     ``contact`` and the maxima during the contact phase.
     """
-    for i in prange(strikes.shape[1]):
+    for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])
-        phase_max[i, :, :] = 0.0
+        clear_maxima(phase_max[i])
         end, dv, impulse = 0.0, 0.0, 0.0
         if approach_speed(p[i], before[i, 1], ydot[i]) > 0.0:
             end, dv, impulse, _ = contact_impact(

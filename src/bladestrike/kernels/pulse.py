@@ -39,10 +39,8 @@ import math
 
 import numpy as np
 
-from numba import prange
-
-from .._jit import kernel, parallel_kernel
-from .batch import approach_speed, copy_state, finish_impact
+from .._jit import kernel
+from .batch import approach_speed, clear_maxima, copy_state, finish_impact
 from .free import free_mode
 from .layouts import (PULSE_ASPECT, PULSE_DENSITY, PULSE_DURATION, PULSE_RECT, PULSE_SHAPE,
                       STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY)
@@ -217,19 +215,19 @@ def pulse_impact(pulse, spec, p, mass, restitution, relative, eta0, etadot0, coe
     return end, (1.0 + restitution) * relative, impulse
 
 
-@parallel_kernel
-def pulse_batch(pulse, spec, coef, horizon, strikes, p, inverse_mass, ydot, before, after,
-                phase_max, out):
+@kernel
+def pulse_strikes(lo, hi, pulse, spec, coef, horizon, strikes, p, inverse_mass, ydot, before,
+                  after, phase_max, out):
     """Impact stage of a strike batch with the pulse model.
 
-    As :func:`bladestrike.kernels.restitution.restitution_batch`, with the pulse parameters
+    As :func:`bladestrike.kernels.restitution.restitution_strikes`, with the pulse parameters
     ``pulse``, the modal spectrum ``spec``, the output coefficients ``coef`` (2, n), the
     horizon [s] to which a pulse is followed, and ``phase_max`` (N, 2, 2) written with the
     maxima during the pulse.
     """
-    for i in prange(strikes.shape[1]):
+    for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])
-        phase_max[i, :, :] = 0.0
+        clear_maxima(phase_max[i])
         relative = approach_speed(p[i], before[i, 1], ydot[i])
         end, dv, impulse = 0.0, 0.0, 0.0
         if relative > 0.0:

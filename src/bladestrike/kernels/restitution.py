@@ -74,21 +74,20 @@ def restitution_impact(p, inverse_mass, mass, restitution, relative, after):
 
 
 @kernel
-def restitution_batch(params, spec, coef, horizon, strikes, p, inverse_mass, ydot, before,
-                      after, phase_max, out):
+def restitution_strikes(lo, hi, params, spec, coef, horizon, strikes, p, inverse_mass, ydot,
+                        before, after, phase_max, out):
     """Impact stage of a strike batch with the restitution model.
 
     Every impact model's stage takes the same arguments (:mod:`bladestrike.kernels.batch`):
-    its parameter array ``params`` (none here: shape (0,)), the modal spectrum ``spec``, the
+    the range lo .. hi - 1 of the strikes it computes, its parameter array ``params`` (none here: shape (0,)), the modal spectrum ``spec``, the
     output coefficients ``coef`` (2, n), the horizon [s] to which an impact phase is
     followed, the strikes, the outputs of :func:`bladestrike.kernels.batch.setup_batch`
     (``p``, ``inverse_mass``, ``ydot``, ``before``), and writes ``after`` (N, 2, n), the
     modal state after impact, ``phase_max`` (maxima during the phase; (0, 2, 2) here: the
     impact is instantaneous) and in ``out`` the rows of the particle velocity, the impulse
-    and the contact duration. Serial: a restitution impact costs O(n) once p is known, far
-    less than the other stages.
+    and the contact duration.
     """
-    for i in range(strikes.shape[1]):
+    for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])
         relative = approach_speed(p[i], before[i, 1], ydot[i])
         dv, impulse = restitution_impact(p[i], inverse_mass[i], strikes[STRIKE_MASS, i],
