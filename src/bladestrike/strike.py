@@ -379,7 +379,8 @@ def response_series(solution, modal, coef, tau, damping=0.0):
     modal = np.ascontiguousarray(modal, dtype=float)
     coef = np.ascontiguousarray(coef, dtype=float)
     out = np.empty((modal.shape[0], coef.shape[0], tau.size))
-    evaluate_series(coef, modal, solution_spectrum(solution, damping), tau, out)
+    _on_threads(modal.shape[0], evaluate_series, coef, modal,
+                solution_spectrum(solution, damping), tau, out)
     return out
 
 

@@ -12,9 +12,8 @@ for t of either sign; sigma = 0 is the paper's undamped beam.
 import math
 
 import numpy as np
-from numba import prange
 
-from .._jit import inline_kernel, kernel, parallel_kernel
+from .._jit import inline_kernel, kernel
 
 
 @inline_kernel
@@ -106,12 +105,14 @@ def spectrum(freq, zeta):
     return spec
 
 
-@parallel_kernel
-def evaluate_series(coef, modal, spec, tau, out):
-    """Linear outputs of the free responses of many strikes at given times.
+@kernel
+def evaluate_series(lo, hi, coef, modal, spec, tau, out):
+    """Linear outputs of the free responses of strikes lo .. hi - 1 at given times.
 
     Parameters
     ----------
+    lo, hi : int
+        The strikes evaluated.
     coef : ndarray, shape (p, n)
         Output coefficients per modal coordinate (rows: outputs such as the tip
         deflection, the root moment, or the deflection at p positions).
@@ -125,7 +126,7 @@ def evaluate_series(coef, modal, spec, tau, out):
         Written with the outputs.
     """
     n = spec.shape[1]
-    for s in prange(modal.shape[0]):
+    for s in range(lo, hi):
         for j in range(tau.shape[0]):
             for p in range(coef.shape[0]):
                 out[s, p, j] = 0.0
