@@ -72,7 +72,7 @@ QUICK_CONVERGING_COUNTS = (5, 10)
 CONVERGENCE_REFERENCE = 80
 #: Strikes with e at least this have a lightly damped contact (damping ratio < 0.26),
 #: for which the contact model converges in modes; heavier dashpots end the contact
-#: early on the high modes' motion and do not converge (README, "Impact models").
+#: early on the high modes' motion and do not converge (docs/impact-models.md).
 LIGHT_DAMPING_RESTITUTION = 0.5
 QUICK_IVP_RUNS = (("RK45", 1e-6), ("DOP853", 1e-9), ("Radau", 1e-3))
 

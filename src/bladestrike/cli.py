@@ -237,7 +237,7 @@ def _cmd_strike(args):
         print("  note: the impact point does not approach the particle (v_b <= v_m): no impact")
     if args.impact == "restitution":
         print("  note: restitution-model results depend on the number of modes (G grows with "
-              "n); see README, 'Mode count'")
+              "n); see docs/model.md, 'Mode count'")
 
 
 def _cmd_run(args):

@@ -1,6 +1,6 @@
 """The impact model of a strike: which one, and its parameters, validated once.
 
-Three models (README, "Impact models"):
+Three models (docs/impact-models.md):
 
 ``restitution``
     The paper's rigid impact with a coefficient of restitution (eqs. 10-16). Its results

@@ -21,7 +21,7 @@ IMPACT_MODELS = ("restitution", "contact", "pulse")
 #: Force-pulse shapes of the pulse model. The default is
 #: the half-sine: a smooth pulse's force spectrum falls like 1/Omega^2 and the rectangle's
 #: only like 1/Omega, so the root moment (which weighs high modes most) of a rectangular
-#: pulse converges slowly in the number of modes (README, "Impact models").
+#: pulse converges slowly in the number of modes (docs/impact-models.md).
 PULSE_SHAPES = ("rect", "half-sine")
 DEFAULT_PULSE_SHAPE = "half-sine"
 
@@ -38,7 +38,7 @@ BIRD_ASPECT = 2.0
 
 #: Default contact stiffness k_c [N/m] of the contact model: a 0.1 kg particle then stays
 #: in contact for about 2.6 ms at the paper's tip (e = 1), and 40 and 80 modes agree to
-#: 3e-4 in impulse and maxima (README, "Impact models").
+#: 3e-4 in impulse and maxima (docs/impact-models.md).
 DEFAULT_CONTACT_STIFFNESS = 1e5
 
 #: Largest number of modes accepted. The eigenfunctions stay accurate far beyond it;
