@@ -6,12 +6,14 @@ evaluation of the closed form, and maxima are found by dense sampling refined by
 bounded scalar optimiser.
 """
 
+import functools
 import math
+from types import SimpleNamespace
 
 import mpmath
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.optimize import minimize_scalar
+from scipy.optimize import brentq, minimize_scalar
 
 
 def cantilever_root_mp(i):
@@ -25,21 +27,34 @@ def cantilever_root_mp(i):
                            (centre - 0.5, centre + 0.5), solver="illinois")
 
 
+def _working_digits(i, dps):
+    # The textbook form cancels terms of size exp(b): b / ln(10) digits more than asked.
+    return dps + int((2 * i - 1) * math.pi / 2 / math.log(10)) + 5
+
+
+@functools.cache
+def _textbook_constants(i, dps):
+    # (b_i, sigma_i) of the textbook form at the working precision of mode i.
+    with mpmath.workdps(_working_digits(i, dps)):
+        b = cantilever_root_mp(i)
+        sigma = (mpmath.cosh(b) + mpmath.cos(b)) / (mpmath.sinh(b) + mpmath.sin(b))
+        return b, sigma
+
+
 def textbook_mode(i, xi, dps=40):
     """i-th (1-based) cantilever eigenfunction and its xi-derivatives, textbook form, in mpmath.
 
     The textbook form cancels terms of size exp(b): ``dps`` digits are added to the
     b / ln(10) digits that the cancellation consumes.
     """
-    b_approx = (2 * i - 1) * math.pi / 2
-    with mpmath.workdps(dps + int(b_approx / math.log(10)) + 5):
-        b = cantilever_root_mp(i)
-        sigma = (mpmath.cosh(b) + mpmath.cos(b)) / (mpmath.sinh(b) + mpmath.sin(b))
+    with mpmath.workdps(_working_digits(i, dps)):
+        b, sigma = _textbook_constants(i, dps)
         z = b * mpmath.mpf(xi)
-        phi = mpmath.cosh(z) - mpmath.cos(z) - sigma * (mpmath.sinh(z) - mpmath.sin(z))
-        d1 = b * (mpmath.sinh(z) + mpmath.sin(z) - sigma * (mpmath.cosh(z) - mpmath.cos(z)))
-        d2 = b * b * (mpmath.cosh(z) + mpmath.cos(z) - sigma * (mpmath.sinh(z) + mpmath.sin(z)))
-        return b, float(phi), float(d1), float(d2)
+        ch, c, sh, sn = mpmath.cosh(z), mpmath.cos(z), mpmath.sinh(z), mpmath.sin(z)
+        phi = ch - c - sigma * (sh - sn)
+        d1 = b * (sh + sn - sigma * (ch - c))
+        d2 = b * b * (ch + c - sigma * (sh + sn))
+        return float(b), float(phi), float(d1), float(d2)
 
 
 def textbook_mode_double(b, xi):
@@ -48,6 +63,84 @@ def textbook_mode_double(b, xi):
     z = b * xi
     return math.cosh(z) - math.cos(z) - sigma * (math.sinh(z) - math.sin(z))
 
+
+# ---------------------------------------------------------------- the Ritz model's matrices
+
+#: Gauss-Legendre points per panel of the reference quadrature, and panels per mode: a
+#: product of two mode-n functions turns through <= 2 b_n ~ 2 n pi radians over the beam,
+#: i.e. <= 2 pi per panel, which 24 points integrate to round-off (a degree-47 rule); the
+#: boundary layers exp(-b xi) have width 1 / b_n >= one panel / pi.
+_REF_POINTS = 24
+_REF_PANELS_PER_MODE = 1
+_REF_MIN_PANELS = 6
+
+
+@functools.cache
+def _reference_nodes(n):
+    panels = max(_REF_MIN_PANELS, _REF_PANELS_PER_MODE * n)
+    x, w = np.polynomial.legendre.leggauss(_REF_POINTS)
+    edges = np.linspace(0.0, 1.0, panels + 1)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    return (0.5 * (lo + hi) + 0.5 * (hi - lo) * x).ravel(), (0.5 * (hi - lo) * w).ravel()
+
+
+@functools.cache
+def textbook_modes(n, xi):
+    """(phi, phi', phi'') of modes 1..n at the points ``xi`` (a tuple), shape (3, n, len(xi)).
+
+    The textbook form in mpmath (:func:`textbook_mode`), xi-derivatives, normalised so that
+    int_0^1 phi_i^2 dxi = 1.
+    """
+    out = np.empty((3, n, len(xi)))
+    for i in range(n):
+        for j, x in enumerate(xi):
+            out[:, i, j] = textbook_mode(i + 1, x, dps=25)[1:]
+    out.setflags(write=False)
+    return out
+
+
+@functools.cache
+def dimensionless_matrices(n):
+    """int phi_i phi_j, int phi_i'' phi_j'', int (1 - xi) phi_i' phi_j', int (1 - xi^2) / 2
+    phi_i' phi_j' over [0, 1] (xi-derivatives), by composite Gauss-Legendre of the
+    mpmath textbook eigenfunctions; no code of the engine's."""
+    xi, w = _reference_nodes(n)
+    phi, d1, d2 = textbook_modes(n, tuple(xi))
+    gram = lambda f, weight: (f * weight) @ f.T  # noqa: E731
+    return gram(phi, w), gram(d2, w), gram(d1, w * (1 - xi)), gram(d1, w * (1 - xi**2) / 2)
+
+
+def modal_matrices(beam, n):
+    """The Rayleigh-Ritz matrices of DESIGN.md section 1 from their definitions, x = L xi:
+
+        M   = rho int phi_i phi_j dx                     = rho L  m
+        KB  = EI int phi_i'' phi_j'' dx                  = EI / L^3 kb
+        KG1 = rho int (L - x) phi_i' phi_j' dx           = rho kg1
+        KG2 = rho int (L^2 - x^2) / 2 phi_i' phi_j' dx   = rho L kg2
+
+    Returns a namespace (beam, n, M, KB, KG1, KG2) that :func:`post_impact_state` and
+    :func:`integrate` accept in place of the engine's Quadratures.
+    """
+    m, kb, kg1, kg2 = dimensionless_matrices(n)
+    L, rho, EI = beam.length, beam.rho, beam.E * beam.I
+    return SimpleNamespace(beam=beam, n=n, M=rho * L * m, KB=EI / L**3 * kb, KG1=rho * kg1,
+                           KG2=rho * L * kg2)
+
+
+def stiffness(mats, omega, direction):
+    """K(omega) = KB + omega^2 (r KG1 + KG2 [- M chordwise]) of :func:`modal_matrices`."""
+    geometric = mats.beam.hub_radius * mats.KG1 + mats.KG2
+    if direction == "chordwise":
+        geometric = geometric - mats.M
+    return mats.KB + omega**2 * geometric
+
+
+def mode_row(n, xi, derivative=0):
+    """phi_i(xi) (derivative 0) or its xi-derivatives, i = 1..n, textbook form in mpmath."""
+    return np.array(textbook_modes(n, (float(xi),))[derivative, :, 0])
+
+
+# ---------------------------------------------------------------- impact and response
 
 def post_impact_state(quad, K, omega, location, mass, restitution, direction="chordwise",
                       q0=None, qdot0=None, particle_velocity=0.0):
@@ -193,3 +286,172 @@ def taylor_output(quad, K, q0, qdot0, row, tau, terms=16):
     for c in coef[::-1]:
         total = total * tau + c
     return total if total.ndim else float(total)
+
+
+# ---------------------------------------------------------------- the contact spring and dashpot
+
+def wall_restitution(zeta):
+    """Restitution of a mass on a spring and dashpot striking a rigid wall (force criterion).
+
+    m = k = 1: x'' + 2 zeta x' + x = 0 from x = 0, x' = 1; the contact ends at the first
+    zero t_e of the force x + 2 zeta x' after t = 0, and e = -x'(t_e). The closed-form
+    solution is evaluated in mpmath (30 digits: no cancellation as zeta -> 1) and t_e
+    found by brentq; as x'' = -F = 0 at t_e, an error in t_e leaves e unchanged to first
+    order. Independent of the engine's closed form in t_e
+    (bladestrike.kernels.contact.kelvin_voigt_restitution).
+    """
+    if zeta == 0.0:
+        return 1.0
+    with mpmath.workdps(30):
+        z = mpmath.mpf(zeta)
+
+        def x_xd(t):
+            t = mpmath.mpf(t)
+            if z == 1:
+                return t * mpmath.exp(-t), (1 - t) * mpmath.exp(-t)
+            # sqrt(zeta^2 - 1), imaginary when underdamped: the same formula covers both.
+            W = mpmath.sqrt(mpmath.mpc(z * z - 1))
+            r1, r2 = -z + W, -z - W
+            x = (mpmath.exp(r1 * t) - mpmath.exp(r2 * t)) / (2 * W)
+            xd = (r1 * mpmath.exp(r1 * t) - r2 * mpmath.exp(r2 * t)) / (2 * W)
+            return mpmath.re(x), mpmath.re(xd)
+
+        def force(t):
+            # F exp(zeta t): the same zeros, and no underflow to 0.0 in float().
+            x, xd = x_xd(t)
+            return float((x + 2 * z * xd) * mpmath.exp(z * t))
+
+        # Underdamped, F = A exp(-zeta t) sin(w (t_e - t)) with w t_e in (0, pi) and t_e in
+        # (2, pi) (its limits as zeta -> 1 and 0), so F < 0 at pi / w + 1/2; overdamped,
+        # F ~ exp(r1 t) (1 + 2 zeta r1) < 0 eventually, bracketed by doubling.
+        if zeta < 1:
+            hi = math.pi / math.sqrt(1 - zeta * zeta) + 0.5
+        else:
+            hi = 1.0
+            while force(hi) > 0:
+                hi *= 2
+        te = brentq(force, 1e-300, hi, xtol=1e-300, rtol=4 * np.finfo(float).eps)
+        return float(-x_xd(te)[1])
+
+
+@functools.cache
+def wall_damping_ratio(restitution):
+    """Damping ratio zeta = c / (2 sqrt(k m)) whose :func:`wall_restitution` is ``restitution``.
+
+    e(zeta) decreases from 1 (zeta = 0) towards 0; brentq on ln(zeta) in [-40, 6] (e from
+    1 - 1e-17 to ~2e-6) to 1e-15. The contact model's dashpot is c = 2 zeta sqrt(k m).
+    """
+    if restitution >= 1.0:
+        return 0.0
+    log_zeta = brentq(lambda s: wall_restitution(math.exp(s)) - restitution, -40.0, 6.0,
+                      xtol=1e-15, rtol=1e-15)
+    return math.exp(log_zeta)
+
+
+def contact_strike(beam, n, omega, direction, location, mass, restitution, stiffness_c,
+                   window, particle_velocity=0.0, q0=None, qdot0=None, samples=40001):
+    """One strike of the contact model by DOP853 in the Ritz coordinates q.
+
+    (M) q'' + K q = -phi F, m y'' = F with F = k_c (phi . q - y) + c (phi . q' - y') while
+    F > 0 (y: the particle's displacement less the rigid motion of its point), then
+    M q'' + K q = 0. M, K from :func:`modal_matrices`, phi from the textbook modes, c from
+    :func:`wall_damping_ratio`: nothing of the engine's. The end of contact is solve_ivp's
+    event on F; maxima by :func:`dense_max_abs` on each phase's dense output.
+    """
+    mats = modal_matrices(beam, n)
+    K = stiffness(mats, omega, direction)
+    Minv = np.linalg.inv(mats.M)
+    phi = mode_row(n, location / beam.length)
+    k, m = float(stiffness_c), float(mass)
+    c = 2 * wall_damping_ratio(restitution) * math.sqrt(k * m)
+    q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
+    qdot0 = np.zeros(n) if qdot0 is None else np.asarray(qdot0, float)
+    rigid = omega * (beam.hub_radius + location) if direction == "chordwise" else 0.0
+
+    def force(y):
+        return k * (phi @ y[:n] - y[n]) + c * (phi @ y[n + 1:2 * n + 1] - y[2 * n + 1])
+
+    def rhs(_, y):
+        f = force(y)
+        return np.concatenate([y[n + 1:], Minv @ (-K @ y[:n] - phi * f), [f / m]])
+
+    def end(_, y):
+        return force(y)
+    end.terminal, end.direction = True, -1
+    y0 = np.concatenate([q0, [phi @ q0], qdot0, [particle_velocity - rigid]])
+    # A first sliver without the event: F starts at c * (approach speed) >= 0, at 0.
+    first = solve_ivp(rhs, (0.0, 1e-12), y0, method="DOP853", rtol=1e-13, atol=1e-16)
+    ph1 = solve_ivp(rhs, (1e-12, window), first.y[:, -1], method="DOP853", rtol=1e-12,
+                    atol=1e-15, events=end, dense_output=True)
+    te = ph1.t_events[0][0]
+    ye = ph1.y_events[0][0]
+    free = np.linalg.solve(mats.M, K)
+    ph2 = solve_ivp(lambda _, y: np.concatenate([y[n:], -free @ y[:n]]), (te, window),
+                    np.concatenate([ye[:n], ye[n + 1:2 * n + 1]]), method="DOP853",
+                    rtol=1e-12, atol=1e-15, dense_output=True)
+    coef = np.vstack([mode_row(n, 1.0), beam.E * beam.I / beam.length**2 * mode_row(n, 0.0, 2)])
+    maxima = []
+    for row in coef:
+        best, tbest = 0.0, 0.0
+        for seg, lo, hi in ((ph1, 1e-12, te), (ph2, te, window)):
+            value, at = dense_max_abs(lambda t, seg=seg, lo=lo, row=row:
+                                      row @ seg.sol(lo + np.atleast_1d(t))[:n], hi - lo, samples)
+            if value > best:
+                best, tbest = value, lo + at
+        maxima.append((best, tbest))
+    q, qdot = ye[:n], ye[n + 1:2 * n + 1]
+    return {"duration": te, "impulse": m * (ye[2 * n + 1] - y0[2 * n + 1]), "q": q,
+            "qdot": qdot, "energy": 0.5 * qdot @ mats.M @ qdot + 0.5 * q @ K @ q,
+            "maxima": maxima, "phase1": ph1, "coef": coef, "force": force,
+            "steps": ph1.t.size + ph2.t.size}
+
+
+# ---------------------------------------------------------------- the force pulse
+
+def pulse_force(shape, impulse, width):
+    """F(t) of a pulse of the given impulse [N s] and width [s]: "rect" (constant J / T) or
+    "half-sine" (pi J / (2 T) sin(pi t / T)), zero after T."""
+    if shape == "rect":
+        return lambda t: impulse / width if t <= width else 0.0
+    return lambda t: (math.pi * impulse / (2 * width) * math.sin(math.pi * t / width)
+                      if t <= width else 0.0)
+
+
+def pulse_strike(beam, n, omega, direction, location, impulse, shape, width, window,
+                 q0=None, qdot0=None, zeta=0.0, samples=40001):
+    """A prescribed force pulse at ``location`` by DOP853 in the Ritz coordinates q.
+
+    M q'' + C q' + K q = -phi F(t) over the pulse, then free; C = M V diag(2 zeta Omega)
+    V^T M is modal damping with the modes of scipy.linalg.eigh(K, M) (LAPACK's sygvd).
+    M, K, phi as in :func:`contact_strike`. Returns the maxima of tip deflection and root
+    moment, the vibration energy at the end of the pulse, the pulse phase's solution.
+    """
+    from scipy.linalg import eigh
+
+    mats = modal_matrices(beam, n)
+    K = stiffness(mats, omega, direction)
+    lam, vectors = eigh(K, mats.M)
+    C = mats.M @ vectors @ np.diag(2.0 * zeta * np.sqrt(lam)) @ vectors.T @ mats.M
+    Minv = np.linalg.inv(mats.M)
+    phi = mode_row(n, location / beam.length)
+    f = pulse_force(shape, impulse, width)
+    q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
+    qdot0 = np.zeros(n) if qdot0 is None else np.asarray(qdot0, float)
+    opts = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-15, "dense_output": True}
+    ph1 = solve_ivp(lambda t, y: np.concatenate([y[n:], Minv @ (-K @ y[:n] - C @ y[n:]
+                                                                - phi * f(t))]),
+                    (0.0, width), np.concatenate([q0, qdot0]), **opts)
+    ph2 = solve_ivp(lambda _, y: np.concatenate([y[n:], Minv @ (-K @ y[:n] - C @ y[n:])]),
+                    (width, window), ph1.y[:, -1], **opts)
+    coef = np.vstack([mode_row(n, 1.0), beam.E * beam.I / beam.length**2 * mode_row(n, 0.0, 2)])
+    maxima = []
+    for row in coef:
+        best = 0.0
+        for seg, lo, hi in ((ph1, 0.0, width), (ph2, width, window)):
+            value, _ = dense_max_abs(lambda t, seg=seg, lo=lo, row=row:
+                                     row @ seg.sol(lo + np.atleast_1d(t))[:n], hi - lo, samples)
+            best = max(best, value)
+        maxima.append(best)
+    q, qdot = ph1.y[:n, -1], ph1.y[n:, -1]
+    return {"maxima": maxima, "energy": 0.5 * qdot @ mats.M @ qdot + 0.5 * q @ K @ q,
+            "phase1": ph1, "coef": coef, "steps": ph1.t.size + ph2.t.size}

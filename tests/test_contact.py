@@ -1,52 +1,41 @@
 """The contact-spring impact model against direct integration, closed forms and limits.
 
-References: scipy solve_ivp (DOP853, rtol 1e-12, an event on the contact force) on the
-(n+1)-degree-of-freedom contact equations written out in the rotating modes, continued by
-DOP853 on the free equations; the damped oscillator's force-zero condition solved by
-brentq; the restitution model as the contact stiffness grows without bound.
+References (tests/reference.py): ``contact_strike``, scipy solve_ivp (DOP853, rtol 1e-12,
+an event on the contact force) of the (n+1)-degree-of-freedom contact equations in the Ritz
+coordinates with the reference's own M, K(omega), textbook phi(a) and dashpot
+(``wall_damping_ratio``), continued by DOP853 on the free equations; ``wall_restitution``,
+the damped oscillator's force-zero condition solved by brentq on its closed form in mpmath;
+the restitution model as the contact stiffness grows without bound.
 """
 
 import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-from reference import dense_max_abs
-from scipy.optimize import brentq
+from bounds import EPS
+from reference import (
+    contact_strike,
+    modal_matrices,
+    mode_row,
+    wall_damping_ratio,
+    wall_restitution,
+)
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.kernels.contact import contact_damping_ratio, kelvin_voigt_restitution
 from bladestrike.impact_model import ImpactModel
 from bladestrike.modes import mode_shapes
+from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
 
 
-def _oscillator_restitution(zeta):
-    # m = k = 1: x'' + 2 zeta x' + x = 0 from x = 0, x' = 1, until x + 2 zeta x' = 0.
-    def x_xd(t):
-        if zeta < 1:
-            w = math.sqrt(1 - zeta**2)
-            x = math.exp(-zeta * t) * math.sin(w * t) / w
-            xd = math.exp(-zeta * t) * (math.cos(w * t) - zeta / w * math.sin(w * t))
-        elif zeta == 1:
-            x = t * math.exp(-t)
-            xd = (1 - t) * math.exp(-t)
-        else:
-            W = math.sqrt(zeta**2 - 1)
-            x = (math.exp((-zeta + W) * t) - math.exp((-zeta - W) * t)) / (2 * W)
-            xd = ((-zeta + W) * math.exp((-zeta + W) * t)
-                  + (zeta + W) * math.exp((-zeta - W) * t)) / (2 * W)
-        return x, xd
+#: DOP853's relative tolerance in reference.contact_strike.
+IVP_RTOL = 1e-12
 
-    def force(t):
-        x, xd = x_xd(t)
-        return x + 2 * zeta * xd
 
-    # The force is positive from 0+ until its first zero; bracket it by stepping.
-    t, dt = 1e-9, 1e-3
-    while force(t + dt) > 0:
-        t += dt
-    te = brentq(force, t, t + dt, xtol=1e-15, rtol=1e-15)
-    return -x_xd(te)[1]
+def _restitution_error(e):
+    # The engine's e = exp(-g), g = |ln e| formed with a few roundings (a relative 4 eps of
+    # g), then exp (1 ulp); the mpmath reference is exact to 1/2 ulp: eps (4 g + 2).
+    return EPS * (4 * abs(math.log(e)) + 2)
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.05, 0.3, 1 / math.sqrt(2), 0.95, 1.0, 1.5, 16.0])
@@ -54,59 +43,42 @@ def test_rigid_wall_restitution_against_the_oscillator(zeta):
     if zeta == 0.0:
         assert kelvin_voigt_restitution(0.0) == 1.0
         return
-    assert kelvin_voigt_restitution(zeta) == pytest.approx(_oscillator_restitution(zeta),
-                                                           rel=1e-10)
+    e = wall_restitution(zeta)
+    assert kelvin_voigt_restitution(zeta) == pytest.approx(e, rel=_restitution_error(e))
+
+
+def _log_slope(e):
+    # |d ln e / d ln zeta| at the reference's zeta(e), by a central difference (a scale for
+    # the bounds, not a tested value).
+    z = wall_damping_ratio(e)
+    up, down = wall_restitution(z * (1 + 1e-6)), wall_restitution(z * (1 - 1e-6))
+    return abs(math.log(up / down)) / 2e-6
 
 
 @pytest.mark.parametrize("e", [1e-3, 0.01, math.exp(-2), 0.5, 0.9, 0.999999, 1.0])
 def test_damping_ratio_inverts_the_restitution(e):
-    assert kelvin_voigt_restitution(contact_damping_ratio(e)) == pytest.approx(e, rel=1e-12)
+    if e == 1.0:
+        assert contact_damping_ratio(1.0) == 0.0
+        return
+    # The engine bisects ln(zeta) to 1e-15: e moves by slope * 1e-15 relative, plus the
+    # rounding of e(zeta).
+    got = kelvin_voigt_restitution(contact_damping_ratio(e))
+    assert got == pytest.approx(e, rel=_log_slope(e) * 1e-15 + _restitution_error(e))
+
+
+@pytest.mark.parametrize("e", [1e-3, 0.01, math.exp(-2), 0.5, 0.9, 0.999999])
+def test_damping_ratio_against_the_wall_reference(e):
+    # The engine's map against the reference's brentq on the mpmath oscillator (both
+    # solve ln(zeta) to ~1e-15): the rounding of e(zeta) becomes an error in zeta of
+    # d ln zeta = d ln e / slope, which is large where e -> 1 (zeta -> 0).
+    rel = 2 * _restitution_error(e) / _log_slope(e) + 3e-15
+    assert contact_damping_ratio(e) == pytest.approx(wall_damping_ratio(e), rel=rel)
 
 
 def _contact_reference(sol, location, mass, e, k, window, particle_velocity=0.0, q0=None,
                        qdot0=None):
-    """solve_ivp of the contact phase and the free phase after it, in rotating modes."""
-    n = sol.n
-    beam = sol.beam
-    p = mode_shapes(n, np.array([location / beam.length]))[0][:, 0] @ sol.vectors
-    W = sol.frequencies
-    c = 2 * contact_damping_ratio(e) * math.sqrt(k * mass)
-    eta0 = np.zeros(n) if q0 is None else sol.vectors.T @ sol.quad.M @ q0
-    etad0 = np.zeros(n) if qdot0 is None else sol.vectors.T @ sol.quad.M @ qdot0
-    rigid = sol.omega * (beam.hub_radius + location) if sol.direction == "chordwise" else 0.0
-
-    def force(y):
-        return k * (p @ y[:n] - y[n]) + c * (p @ y[n + 1:2 * n + 1] - y[2 * n + 1])
-
-    def rhs(_, y):
-        f = force(y)
-        return np.concatenate([y[n + 1:], -W**2 * y[:n] - p * f, [f / mass]])
-
-    def end(_, y):
-        return force(y)
-    end.terminal, end.direction = True, -1
-    y0 = np.concatenate([eta0, [p @ eta0], etad0, [particle_velocity - rigid]])
-    first = solve_ivp(rhs, (0.0, 1e-12), y0, method="DOP853", rtol=1e-13, atol=1e-16)
-    ph1 = solve_ivp(rhs, (1e-12, window), first.y[:, -1], method="DOP853", rtol=1e-12,
-                    atol=1e-15, events=end, dense_output=True)
-    te = ph1.t_events[0][0]
-    ye = ph1.y_events[0][0]
-    ph2 = solve_ivp(lambda _, y: np.concatenate([y[n:], -W**2 * y[:n]]), (te, window),
-                    np.concatenate([ye[:n], ye[n + 1:2 * n + 1]]), method="DOP853",
-                    rtol=1e-12, atol=1e-15, dense_output=True)
-    coef = np.vstack([sol.tip_coefficients, sol.root_moment_coefficients])
-    maxima = []
-    for row in coef:
-        best, tbest = 0.0, 0.0
-        for seg, lo, hi in ((ph1, 1e-12, te), (ph2, te, window)):
-            value, at = dense_max_abs(lambda t, seg=seg, lo=lo, row=row:
-                                      row @ seg.sol(lo + np.atleast_1d(t))[:n], hi - lo, 40001)
-            if value > best:
-                best, tbest = value, lo + at
-        maxima.append((best, tbest))
-    return {"duration": te, "impulse": mass * (ye[2 * n + 1] - y0[2 * n + 1]),
-            "eta": ye[:n], "etadot": ye[n + 1:2 * n + 1], "maxima": maxima,
-            "phase1": ph1, "coef": coef}
+    return contact_strike(sol.beam, sol.n, sol.omega, sol.direction, location, mass, e, k,
+                          window, particle_velocity, q0, qdot0)
 
 
 CASES = [
@@ -133,23 +105,30 @@ def test_contact_strike_against_solve_ivp(case):
     r = strike(sol, location, mass, e, time=0.0, window=window, particle_velocity=vm,
                state=state, impact=ImpactModel("contact", contact_stiffness=k), peak_rtol=1e-10)
     ref = _contact_reference(sol, location, mass, e, k, window, vm, q0, qdot0)
-    # The end of contact to 1e-9 of its duration (the event location's tolerance), the
-    # impulse and the post-contact modal energy to 1e-9 (DOP853 at rtol 1e-12 over the
-    # stiff contact phase).
-    assert r.contact_duration == pytest.approx(ref["duration"], rel=1e-9)
-    assert r.impulse == pytest.approx(ref["impulse"], rel=1e-9)
-    energy = 0.5 * np.sum(ref["etadot"] ** 2 + (sol.frequencies * ref["eta"]) ** 2)
-    assert r.energy == pytest.approx(energy, rel=1e-9)
-    assert r.particle_velocity == pytest.approx(vm + ref["impulse"] / mass, rel=1e-9)
+    # DOP853 holds each step's local error below rtol |y|, and this linear system (energy
+    # conserving or dissipating) does not amplify it: the global error is at most
+    # steps * rtol relative (ivp_err). The end of contact is solve_ivp's root of F on the
+    # dense output: t_e moves by dF / |F'(t_e)|, with dF <= ivp_err max|F|.
+    ivp_err = ref["steps"] * IVP_RTOL
+    ph1 = ref["phase1"]
+    te = ref["duration"]
+    tt = np.linspace(1e-12, te, 2001)
+    force = np.array([ref["force"](y) for y in ph1.sol(tt).T])
+    slope = abs(ref["force"](ph1.sol(te)) - ref["force"](ph1.sol(te * (1 - 1e-6)))) / (te * 1e-6)
+    assert r.contact_duration == pytest.approx(te, abs=ivp_err * np.abs(force).max() / slope)
+    assert r.impulse == pytest.approx(ref["impulse"], rel=ivp_err)
+    assert r.energy == pytest.approx(ref["energy"], rel=2 * ivp_err)     # quadratic
+    assert r.particle_velocity == pytest.approx(vm + ref["impulse"] / mass,
+                                                abs=ivp_err * abs(ref["impulse"] / mass))
     # Maxima against 40,000 samples per phase refined by a bounded optimiser on DOP853's
-    # dense output (its interpolant is good to ~1e-9 here).
+    # dense output: the reference's error ivp_err and the engine's peak_rtol.
     (tip, _), (root, _) = ref["maxima"]
-    assert r.max_tip_deflection == pytest.approx(tip, rel=1e-8)
-    assert r.max_root_moment == pytest.approx(root, rel=1e-8)
+    assert r.max_tip_deflection == pytest.approx(tip, rel=ivp_err + 1e-10)
+    assert r.max_root_moment == pytest.approx(root, rel=ivp_err + 1e-10)
     # Histories during the contact and after it.
-    t = np.linspace(0.0, ref["duration"], 7)[1:-1]
-    np.testing.assert_allclose(r.tip_deflection(t), ref["coef"][0] @ ref["phase1"].sol(t)[:n],
-                               rtol=0, atol=1e-8 * tip)
+    t = np.linspace(0.0, te, 7)[1:-1]
+    np.testing.assert_allclose(r.tip_deflection(t), ref["coef"][0] @ ph1.sol(t)[:n],
+                               rtol=0, atol=ivp_err * tip)
 
 
 def test_rigid_limit_is_the_restitution_model_with_the_two_body_restitution():
@@ -159,22 +138,30 @@ def test_rigid_limit_is_the_restitution_model_with_the_two_body_restitution():
     # restitution e_eff gives the restitution model's impulse with e = e_eff.
     sol = rotating_solution(PAPER_BEAM, 5, 5.0)
     location, mass, e = 4.2, 0.3, 0.6
-    p = mode_shapes(5, np.array([location / 5.0]))[0][:, 0] @ sol.vectors
-    g = float(p @ p)
-    e_eff = kelvin_voigt_restitution(contact_damping_ratio(e) * math.sqrt(1 + mass * g))
+    # G = phi^T M^-1 phi and the wall restitution from the references.
+    phi = mode_row(5, location / 5.0)
+    g = float(phi @ np.linalg.solve(modal_matrices(PAPER_BEAM, 5).M, phi))
+    e_eff = wall_restitution(wall_damping_ratio(e) * math.sqrt(1 + mass * g))
     rigid = strike(sol, location, mass, e_eff, time=0.0)
-    gaps = []
+    gaps, bounds = [], []
     for k in (1e6, 1e8, 1e10):
         r = strike(sol, location, mass, e, time=0.0,
                    impact=ImpactModel("contact", contact_stiffness=k))
         gaps.append(abs(r.impulse / rigid.impulse - 1))
         assert r.contact_duration < 10 * math.pi * math.sqrt(mass / k)
-    # The gap falls like 1/k_c, the square of the contact time relative to the beam's
-    # periods (measured 6.8e-4, 6.8e-6, 6.8e-8).
-    assert gaps[2] < 1e-6 and gaps[1] < 0.02 * gaps[0] and gaps[2] < 0.02 * gaps[1]
+        # The beam moves during the contact by O(Omega t_c) of its modes' phase, so the
+        # impulse departs from the rigid limit by O((Omega_max t_c)^2) (measured 6.8e-4,
+        # 6.8e-6, 6.8e-8 against bounds 9.4e-2, 9.4e-4, 9.4e-6).
+        bounds.append((sol.frequencies[-1] * r.contact_duration) ** 2)
+        assert gaps[-1] <= bounds[-1]
+    # ... and it falls like 1/k_c: 100x in k_c, 100x in the gap (>= 50x asserted, for the
+    # next order of the expansion).
+    assert gaps[1] < 0.02 * gaps[0] and gaps[2] < 0.02 * gaps[1]
     r = strike(sol, location, mass, e, time=0.0,
                impact=ImpactModel("contact", contact_stiffness=1e10))
-    assert r.max_tip_deflection == pytest.approx(rigid.max_tip_deflection, rel=1e-6)
+    # Two certified peaks (RTOL each) and the same O((Omega_max t_c)^2) departure.
+    assert r.max_tip_deflection == pytest.approx(rigid.max_tip_deflection,
+                                                 rel=2 * RTOL + bounds[2])
 
 
 def test_elastic_contact_conserves_energy_relative_to_the_rigid_point():
@@ -185,12 +172,26 @@ def test_elastic_contact_conserves_energy_relative_to_the_rigid_point():
     r = strike(sol, 3.7, 0.2, 1.0, impact=ImpactModel("contact", contact_stiffness=2e5))
     v0 = 0.0 - 5.0 * 3.7
     v1 = r.particle_velocity - 5.0 * 3.7
-    assert 0.5 * 0.2 * v0**2 == pytest.approx(0.5 * 0.2 * v1**2 + r.energy, rel=1e-11)
+    # The contact phase is z(t) = Re W exp(s t) W^-1 z(0) with the eigenvectors W of its
+    # 2N x 2N state matrix (N = n + 1): rounding of kappa(W) 2N eps. kappa(W) of the same
+    # matrix, built here from the frequencies and p = V^T phi(a) (2.7e3).
+    n, N, k, m = 10, 11, 2e5, 0.2
+    p = mode_shapes(n, np.array([3.7 / 5.0]))[0][:, 0] @ sol.vectors
+    A = np.zeros((2 * N, 2 * N))
+    A[:N, N:] = np.eye(N)
+    A[N:N + n, :n] = -np.diag(sol.frequencies**2) - k * np.outer(p, p)
+    A[N:N + n, n] = k * p
+    A[N + n, :n] = k * p / m
+    A[N + n, n] = -k / m
+    kappa = np.linalg.cond(np.linalg.eig(A)[1])
+    assert 0.5 * m * v0**2 == pytest.approx(0.5 * m * v1**2 + r.energy,
+                                            rel=kappa * 2 * N * EPS)
 
 
 def test_contact_model_converges_in_modes():
     # The paper's case (omega = 5 rad/s, a = 5 m, m = 0.1 kg, e = 1) at the default
-    # k_c = 1e5 N/m: 40 and 80 modes agree to 1e-3 (measured 2.9e-4, 2.7e-4, 2.7e-4), where
+    # k_c = 1e5 N/m: 40 and 80 modes agree to 1e-3, the convergence the documentation
+    # claims (docs/impact-models.md; measured 2.9e-4, 2.7e-4, 2.7e-4), where
     # the restitution model's impulse falls by 42 % between the same mode counts. With a
     # dashpot (e = 0.5) the force jumps to c v at first touch: impulse and tip still agree
     # to 1e-3 (measured 6.4e-4), the root moment, which weighs the high modes that the step

@@ -1,56 +1,32 @@
 """The soft-body force-pulse impact against direct integration and closed forms.
 
-References: scipy solve_ivp (DOP853, rtol 1e-12) of the rotating-mode equations
-eta'' + Omega^2 eta = -p F(t) with the prescribed pulse, continued freely after it; the
-response to a point impulse as the pulse shrinks; the cylinder's volume.
+References (tests/reference.py): ``pulse_strike``, scipy solve_ivp (DOP853, rtol 1e-12)
+of M q'' + C q' + K q = -phi F(t) in the Ritz coordinates with the reference's own M,
+K(omega) and textbook phi(a) (modal damping from scipy.linalg.eigh), continued freely after
+the pulse; the response to a point impulse as the pulse shrinks; the cylinder's volume.
 """
 
 import math
 
 import numpy as np
 import pytest
-from reference import dense_max_abs
-from scipy.integrate import solve_ivp
+from bounds import EPS
+from reference import modal_matrices, mode_row, pulse_strike
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.impact_model import ImpactModel
-from bladestrike.modes import mode_shapes
 from bladestrike.kernels.pulse import projectile_length
+from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
 
 
-def _force(shape, impulse, width):
-    if shape == "rect":
-        return lambda t: impulse / width if t <= width else 0.0
-    return lambda t: (math.pi * impulse / (2 * width) * math.sin(math.pi * t / width)
-                      if t <= width else 0.0)
+#: DOP853's relative tolerance in reference.pulse_strike.
+IVP_RTOL = 1e-12
 
 
 def _pulse_reference(sol, location, impulse, shape, width, window, q0=None, qdot0=None,
                      zeta=0.0):
-    n = sol.n
-    p = mode_shapes(n, np.array([location / sol.beam.length]))[0][:, 0] @ sol.vectors
-    W = sol.frequencies
-    f = _force(shape, impulse, width)
-    eta0 = np.zeros(n) if q0 is None else sol.vectors.T @ sol.quad.M @ q0
-    etad0 = np.zeros(n) if qdot0 is None else sol.vectors.T @ sol.quad.M @ qdot0
-    opts = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-15, "dense_output": True}
-    D = 2.0 * zeta * W                     # modal damping: eta'' + 2 zeta W eta' + W^2 eta
-    ph1 = solve_ivp(lambda t, y: np.concatenate([y[n:], -W**2 * y[:n] - D * y[n:] - p * f(t)]),
-                    (0.0, width), np.concatenate([eta0, etad0]), **opts)
-    ph2 = solve_ivp(lambda _, y: np.concatenate([y[n:], -W**2 * y[:n] - D * y[n:]]),
-                    (width, window), ph1.y[:, -1], **opts)
-    coef = np.vstack([sol.tip_coefficients, sol.root_moment_coefficients])
-    maxima = []
-    for row in coef:
-        best = 0.0
-        for seg, lo, hi in ((ph1, 0.0, width), (ph2, width, window)):
-            value, _ = dense_max_abs(lambda t, seg=seg, lo=lo, row=row:
-                                     row @ seg.sol(lo + np.atleast_1d(t))[:n], hi - lo, 40001)
-            best = max(best, value)
-        maxima.append(best)
-    end = ph1.y[:, -1]
-    return {"maxima": maxima, "energy": 0.5 * np.sum(end[n:] ** 2 + (W * end[:n]) ** 2),
-            "phase1": ph1, "coef": coef}
+    return pulse_strike(sol.beam, sol.n, sol.omega, sol.direction, location, impulse, shape,
+                        width, window, q0, qdot0, zeta)
 
 
 @pytest.mark.parametrize("shape", ["rect", "half-sine"])
@@ -73,19 +49,22 @@ def test_pulse_strike_against_solve_ivp(shape, direction, vm, moving, zeta):
                peak_rtol=1e-10, damping=zeta)
     approach = (5.0 * (0.3 + location) if direction == "chordwise" else 0.0)
     if moving:
-        approach += mode_shapes(n, np.array([location / 5.0]))[0][:, 0] @ qdot0
-    assert r.beam_velocity == pytest.approx(approach, rel=1e-13)
-    # The impulse is prescribed: m (1 + e) (v_b - v_m).
-    assert r.impulse == pytest.approx(mass * (1 + e) * (approach - vm), rel=1e-14)
+        approach += mode_row(n, location / 5.0) @ qdot0
+    # The approach speed is omega (r + a) + phi(a) . qdot: a sum of n products (n eps).
+    assert r.beam_velocity == pytest.approx(approach, rel=4 * n * EPS)
+    # The impulse is prescribed: m (1 + e) (v_b - v_m), a few roundings more.
+    assert r.impulse == pytest.approx(mass * (1 + e) * (approach - vm), rel=4 * n * EPS + 4 * EPS)
     assert r.contact_duration == width
     ref = _pulse_reference(sol, location, r.impulse, shape, width, window, q0, qdot0, zeta)
-    # DOP853 at rtol 1e-12 and the bounded optimiser on its dense output: 1e-8.
-    assert r.energy == pytest.approx(ref["energy"], rel=1e-9)
-    assert r.max_tip_deflection == pytest.approx(ref["maxima"][0], rel=1e-8)
-    assert r.max_root_moment == pytest.approx(ref["maxima"][1], rel=1e-8)
+    # DOP853: global error <= steps * rtol relative (local errors not amplified by this
+    # stable linear system); the engine's peaks are certified to peak_rtol.
+    ivp_err = ref["steps"] * IVP_RTOL
+    assert r.energy == pytest.approx(ref["energy"], rel=2 * ivp_err)     # quadratic
+    assert r.max_tip_deflection == pytest.approx(ref["maxima"][0], rel=ivp_err + 1e-10)
+    assert r.max_root_moment == pytest.approx(ref["maxima"][1], rel=ivp_err + 1e-10)
     t = np.linspace(0.0, width, 9)[1:-1]
     np.testing.assert_allclose(r.root_moment(t), ref["coef"][1] @ ref["phase1"].sol(t)[:n],
-                               rtol=0, atol=1e-8 * ref["maxima"][1])
+                               rtol=0, atol=ivp_err * ref["maxima"][1])
 
 
 @pytest.mark.parametrize("zeta", [0.0, 1e-6, 0.02])
@@ -97,19 +76,23 @@ def test_half_sine_at_exact_resonance_has_no_cancellation(zeta):
     model = ImpactModel("pulse", pulse_shape="half-sine", pulse_duration=width)
     r = strike(sol, 5.0, 0.1, 0.0, time=0.0, window=0.5, impact=model, damping=zeta)
     ref = _pulse_reference(sol, 5.0, r.impulse, "half-sine", width, 0.5, zeta=zeta)
-    assert r.energy == pytest.approx(ref["energy"], rel=1e-9)
-    assert r.max_root_moment == pytest.approx(ref["maxima"][1], rel=1e-8)
+    ivp_err = ref["steps"] * IVP_RTOL       # as in test_pulse_strike_against_solve_ivp
+    assert r.energy == pytest.approx(ref["energy"], rel=2 * ivp_err)
+    assert r.max_root_moment == pytest.approx(ref["maxima"][1], rel=ivp_err + RTOL)
 
 
 def test_short_pulse_tends_to_a_point_impulse():
     # As T -> 0 the beam receives the impulse J at a at once: etadot = -p J, eta = 0, whose
     # energy is 1/2 J^2 |p|^2; the error is O((Omega_max T)^2).
     sol = rotating_solution(PAPER_BEAM, 7, 5.0)
-    p = mode_shapes(7, np.array([0.8]))[0][:, 0] @ sol.vectors
+    # |p|^2 = G = phi^T M^-1 phi, from the reference matrices. The half-sine's spectrum
+    # gives E / E_impulse = 1 - c (Omega T)^2 + ..., c = 1/4 - 2/pi^2 < 1 per mode.
+    phi = mode_row(7, 0.8)
+    g = float(phi @ np.linalg.solve(modal_matrices(PAPER_BEAM, 7).M, phi))
     for width in (1e-5, 1e-6):
         r = strike(sol, 4.0, 0.1, 0.0, time=0.0,
                    impact=ImpactModel("pulse", pulse_duration=width))
-        energy = 0.5 * r.impulse**2 * float(p @ p)
+        energy = 0.5 * r.impulse**2 * g
         assert r.energy == pytest.approx(energy, rel=(sol.frequencies[-1] * width) ** 2)
 
 
@@ -126,7 +109,8 @@ def test_default_duration_is_the_substitute_bird_over_the_approach_speed():
 def test_pulse_model_converges_in_modes():
     # The paper's case (a = 5 m, m = 0.1 kg, omega = 5 rad/s), bird-like e = 0, pulse of
     # the default duration (3.2 ms here). Half-sine (the default): 40 and 80 modes agree to
-    # 1e-3 (measured 3.9e-4 for the root moment). Rect: the tip converges as fast (to
+    # 1e-3, the convergence docs/impact-models.md claims (measured 3.9e-4 for the root
+    # moment). Rect: the tip converges as fast (to
     # 1e-4), the root moment slowly (measured 4.6e-3), since the rectangle's force spectrum
     # falls only like 1/Omega.
     out = {}

@@ -8,6 +8,7 @@ from scipy.integrate import quad as scipy_quad
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike_many
 from bladestrike.modes import cantilever_roots
 from bladestrike.quadrature import dimensionless_integrals, quadratures
+from bounds import EPS
 from reference import cantilever_root_mp, textbook_mode
 
 
@@ -86,3 +87,24 @@ def test_mode_table_independent_values():
     b, phi, _, _ = textbook_mode(3, 0.7)
     from bladestrike.modes import mode_shapes
     assert mode_shapes(3, np.array([0.7]))[0, 2, 0] == pytest.approx(phi, abs=1e-14)
+
+
+@pytest.mark.parametrize("n", [7, 12])
+def test_matrices_against_the_reference_quadrature(n):
+    # tests/reference.py integrates the textbook eigenfunctions (mpmath values) on its own
+    # Gauss-Legendre panels; the references of the sequence, contact and pulse tests use
+    # those matrices. Both rules are exact to round-off for these integrands (see their
+    # docstrings), so they differ by the rounding of two sums of N products (N_engine
+    # + N_ref) eps sum |f_i f_j| w, plus the double-precision values of the engine's
+    # stable form (a few eps of each term, 8 eps allowed per product).
+    from reference import _reference_nodes, dimensionless_matrices, textbook_modes
+
+    xi, w = _reference_nodes(n)
+    f = np.abs(textbook_modes(n, tuple(xi)))
+    weights = (w, w, w * (1 - xi), w * (1 - xi**2) / 2)
+    rows = (0, 2, 1, 1)
+    n_engine = 20 * max(16, 4 * n)          # quadrature.py: 20 points, max(16, 4 n) panels
+    for got, ref, k, wk in zip(dimensionless_integrals(n), dimensionless_matrices(n), rows,
+                               weights):
+        scale = (f[k] * wk) @ f[k].T
+        assert np.all(np.abs(got - ref) <= (n_engine + len(xi) + 8) * EPS * scale)
