@@ -1,8 +1,11 @@
 """Slow, obvious reference for sequences of impacts: solve_ivp from event to event.
 
 Nothing here calls the kernels or the engine's impact code: the eigenfunctions are the
-textbook form in mpmath (:func:`reference.textbook_mode`), the rotating modes come from
-scipy.linalg.eigh, and the response is a direct DOP853 integration of
+textbook form in mpmath (:func:`reference.mode_row`), the mass and stiffness matrices are
+the reference's own quadrature of them (:func:`reference.modal_matrices`, K(omega) by
+:func:`reference.stiffness`), the rotating modes come from scipy.linalg.eigh, the contact
+dashpot from the rigid-wall oscillator (:func:`reference.wall_damping_ratio`), and the
+response is a direct DOP853 integration of
 
     (M + sum_stuck m_p phi_p phi_p^T) q'' + C q' + K q = -sum_spring phi_p F_p
     m_p y_p'' = F_p
@@ -26,7 +29,8 @@ restitution
     (e = 0) and the particle is then carried (stuck) until its contact force m phi . q''
     falls to zero; the plastic impact and the carrying count as one contact.
 contact
-    A spring k_c and a dashpot c = contact_damping(e, k_c, m) act in contact,
+    A spring k_c and a dashpot c = 2 zeta(e) sqrt(k_c m) act in contact (zeta(e) from
+    :func:`reference.wall_damping_ratio`),
     F = k_c (phi . q - y) + c (phi . q' - y'), until F falls to zero. The dashpot may end
     a contact with the spring still compressed (phi . q - y > 0); the contact then resumes
     when the free-flight force F rises through zero again, unless the penetration
@@ -44,15 +48,11 @@ import functools
 import math
 
 import numpy as np
-from reference import textbook_mode
+from reference import mode_row, modal_matrices, stiffness, wall_damping_ratio
 from scipy.integrate import solve_ivp
 from scipy.linalg import eigh
 from scipy.optimize import minimize_scalar
 
-from bladestrike.kernels.contact import contact_damping
-from bladestrike.validation import CONTACT_MIN_RESTITUTION
-from bladestrike.quadrature import quadratures
-from bladestrike.rotating import stiffness_matrix
 
 #: Stand-in for a gap that is exactly zero but not closing: touching is not contact.
 _TOUCH = 1e-300
@@ -68,8 +68,7 @@ _STEPS_PER_PERIOD = 16
 @functools.cache
 def _mode_row(n, xi, derivative):
     # phi_i(xi) (derivative 0) or d2 phi_i / d xi^2 (derivative 2), i = 1..n, textbook form.
-    column = 1 if derivative == 0 else 3
-    row = np.array([textbook_mode(i + 1, xi, dps=40)[column] for i in range(n)])
+    row = mode_row(n, xi, derivative)
     row.setflags(write=False)
     return row
 
@@ -92,8 +91,11 @@ class _Particle:
         self.phi = _mode_row(n, self.location / beam.length, 0)
         chordwise = direction == "chordwise"
         self.rigid = omega * (beam.hub_radius + self.location) if chordwise else 0.0
-        self.damping = (contact_damping(self.restitution, contact_stiffness, self.mass)
-                        if model == "contact" else 0.0)
+        if model == "contact" and not self.restitution > 0.0:
+            raise ValueError("the contact model needs e > 0 (its dashpot grows without bound "
+                             "as e -> 0)")
+        self.damping = (2.0 * wall_damping_ratio(self.restitution)
+                        * math.sqrt(contact_stiffness * self.mass) if model == "contact" else 0.0)
         self.forget = self.time + angle / omega if omega > 0.0 else math.inf
         self.state = "pending"
         self.y = 0.0
@@ -116,10 +118,10 @@ class _Sequence:
                  samples_per_period):
         if model not in ("restitution", "contact"):
             raise ValueError(f"model must be 'restitution' or 'contact', got {model!r}")
-        quad = quadratures(beam, n)
+        quad = modal_matrices(beam, n)
         self.n = n
         self.M = np.array(quad.M)
-        self.K = np.array(stiffness_matrix(quad, omega, direction))
+        self.K = np.array(stiffness(quad, omega, direction))
         lam, vectors = eigh(self.K, self.M)
         self.freq = np.sqrt(lam)
         zeta = np.zeros(n) if zeta is None else np.asarray(zeta, float)
@@ -135,10 +137,6 @@ class _Sequence:
         self.samples_per_period = int(samples_per_period)
         self.particles = [_Particle(s, n, beam, omega, direction, model, contact_stiffness,
                                     angle) for s in strikes]
-        if model == "contact" and any(p.restitution < CONTACT_MIN_RESTITUTION
-                                      for p in self.particles):
-            raise ValueError(f"the contact model needs e >= {CONTACT_MIN_RESTITUTION:g} (its "
-                             f"dashpot grows without bound as e -> 0)")
         speed = max([abs(p.yd) for p in self.particles] + [0.0]) or 1.0
         self.scale = (speed / self.freq[0], speed)
         self.max_step = 2.0 * math.pi / self.freq[-1] / _STEPS_PER_PERIOD
