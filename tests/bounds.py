@@ -68,3 +68,20 @@ def peak_noise(a, b):
     """
     R = np.hypot(a, b)
     return ROUNDOFF_FACTOR * len(R) * EPS * float(np.sum(R))
+
+
+def root_tolerance(amps, rates, y0, v, s, horizon):
+    """Tolerance on a simple zero s of g(s) = y0 + v s - Re sum_j C_j exp(r_j s).
+
+    kernels/roots.py resolves an interval once |g| and its width times |g'| are within
+    tol0 = GAP_ROUNDOFF n eps (|y0| + |v| horizon + sum_j |C_j| max(1, exp(Re r_j horizon)))
+    and returns its right end: within 2 tol0 / |g'(s)| of the zero. The reference (brentq
+    on numpy values) is within a few eps of that scale over |g'|.
+    """
+    from bladestrike.kernels.roots import GAP_ROUNDOFF
+
+    amps, rates = np.asarray(amps), np.asarray(rates)
+    scale = (abs(y0) + abs(v) * horizon
+             + float(np.sum(np.abs(amps) * np.maximum(1.0, np.exp(rates.real * horizon)))))
+    slope = abs(v - float(np.sum(amps * rates * np.exp(rates * s)).real))
+    return (2 * GAP_ROUNDOFF * max(len(amps), 1) + 4) * EPS * scale / slope

@@ -455,3 +455,32 @@ def pulse_strike(beam, n, omega, direction, location, impulse, shape, width, win
     q, qdot = ph1.y[:n, -1], ph1.y[n:, -1]
     return {"maxima": maxima, "energy": 0.5 * qdot @ mats.M @ qdot + 0.5 * q @ K @ q,
             "phase1": ph1, "coef": coef, "steps": ph1.t.size + ph2.t.size}
+
+
+# ---------------------------------------------------------------- first zeros
+
+def exp_sum_gap(amps, rates, y0, v):
+    """g(s) = y0 + v s - Re sum_j C_j exp(r_j s), vectorised with numpy (the function whose
+    first zero bladestrike.kernels.roots.first_root certifies)."""
+    amps, rates = np.asarray(amps), np.asarray(rates)
+
+    def g(s):
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        return y0 + v * s - (amps[:, None] * np.exp(rates[:, None] * s)).real.sum(0)
+    return g
+
+
+def first_sign_change(g, horizon, samples):
+    """First zero of g from above on [0, horizon]: the first sign change from positive to
+    non-positive on a dense grid (after g has been positive), refined by brentq; None when
+    there is none on the grid."""
+    s = np.linspace(0.0, horizon, samples)
+    y = g(s)
+    start = np.argmax(y > 0)
+    if not (y > 0).any():
+        return None
+    down = np.flatnonzero((y[start:-1] > 0) & (y[start + 1:] <= 0))
+    if down.size == 0:
+        return None
+    j = start + down[0]
+    return brentq(lambda x: g(x)[0], s[j], s[j + 1], xtol=1e-15, rtol=1e-15)

@@ -210,7 +210,8 @@ def test_batched_series_equals_dense_numpy_closed_form(paper_solution):
     # summed in another order (n eps |phi(L)| |V|).
     tip = paper_solution.tip_coefficients
     ends = mode_shapes(7, np.array([1.0]))[0][:, 0]
-    assert np.all(np.abs(coef[2] - tip) <= 7 * EPS * (np.abs(ends) @ np.abs(paper_solution.vectors)))
+    bound = 7 * EPS * (np.abs(ends) @ np.abs(paper_solution.vectors))
+    assert np.all(np.abs(coef[2] - tip) <= bound)
 
 
 def test_long_window_of_ten_thousand_periods_has_no_phasor_drift():

@@ -2,30 +2,11 @@
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
+from bounds import EPS, root_tolerance
+from reference import exp_sum_gap as _g
+from reference import first_sign_change as _reference
 
-from bladestrike.kernels.roots import FOUND, GAVE_UP, NONE, first_root, stack_buffer
-
-
-def _g(amps, rates, y0, v):
-    def g(s):
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        return y0 + v * s - (amps[:, None] * np.exp(rates[:, None] * s)).real.sum(0)
-    return g
-
-
-def _reference(g, horizon, samples):
-    # First sign change from positive to non-positive on a dense grid, refined by brentq.
-    s = np.linspace(0.0, horizon, samples)
-    y = g(s)
-    start = np.argmax(y > 0)
-    if not (y > 0).any():
-        return None
-    down = np.flatnonzero((y[start:-1] > 0) & (y[start + 1:] <= 0))
-    if down.size == 0:
-        return None
-    j = start + down[0]
-    return brentq(lambda x: g(x)[0], s[j], s[j + 1], xtol=1e-15, rtol=1e-15)
+from bladestrike.kernels.roots import FOUND, GAP_ROUNDOFF, GAVE_UP, NONE, first_root, stack_buffer
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -46,11 +27,13 @@ def test_first_zero_against_dense_sampling(seed, damped):
     ref = _reference(g, horizon, int(horizon * w.max() * 400) + 20001)
     if ref is None:
         assert status == NONE
-        # Certified: nothing non-positive anywhere on an even denser grid.
-        assert g(np.linspace(0, horizon, 400001)).min() > -1e-12 * np.abs(amps).sum()
+        # Certified: nothing below the kernel's round-off allowance on an even denser grid.
+        scale = abs(y0) + abs(v) * horizon + np.abs(amps).sum()
+        floor = -(GAP_ROUNDOFF * n + 4) * EPS * scale      # the kernel's tol0, and ours
+        assert g(np.linspace(0, horizon, 400001)).min() > floor
     else:
         assert status == FOUND
-        assert s == pytest.approx(ref, abs=1e-12)
+        assert s == pytest.approx(ref, abs=root_tolerance(amps, rates, y0, v, ref, horizon))
 
 
 def test_touch_start_cases():
@@ -65,7 +48,8 @@ def test_touch_start_cases():
     status, s = first_root(amps, rates, u0, u1 + 0.3, 2.0, stack_buffer())   # opening
     g = _g(amps, rates, u0, u1 + 0.3)
     ref = _reference(g, 2.0, 400001)
-    assert status == FOUND and s == pytest.approx(ref, abs=1e-12)
+    assert status == FOUND
+    assert s == pytest.approx(ref, abs=root_tolerance(amps, rates, u0, u1 + 0.3, ref, 2.0))
     assert s > 0.0
 
 
@@ -83,7 +67,9 @@ def test_triple_zero_at_start_opens():
     g = _g(amps, rates, y0, v)
     status, s = first_root(amps, rates, y0, v, 3.0, stack_buffer())
     ref = _reference(g, 3.0, 600001)
-    assert status == FOUND and s == pytest.approx(ref, abs=1e-11)
+    # The zero found is the simple crossing after the triple start.
+    assert status == FOUND
+    assert s == pytest.approx(ref, abs=root_tolerance(amps, rates, y0, v, ref, 3.0))
     assert s > 0.1
 
 
@@ -96,7 +82,8 @@ def test_negative_start_waits_for_the_gap_to_open():
     assert g(0.0)[0] < 0
     status, s = first_root(amps, rates, y0, 0.0, 2.0, stack_buffer())
     ref = _reference(g, 2.0, 200001)
-    assert status == FOUND and s == pytest.approx(ref, abs=1e-12)
+    assert status == FOUND
+    assert s == pytest.approx(ref, abs=root_tolerance(amps, rates, y0, 0.0, ref, 2.0))
 
 
 def test_separated_for_good_stops_early():
@@ -116,4 +103,6 @@ def test_grazes_are_not_contacts():
     # Lowered by 1e-9 it crosses: the first crossing, just before 2 pi, is found.
     status, s = first_root(amps, rates, 1.0 - 1e-9, 0.0, 20.0, stack_buffer())
     assert status == FOUND
-    assert s == pytest.approx(2 * np.pi - np.sqrt(2e-9), abs=1e-9)
+    # g ~ (s - 2 pi)^2 / 2 - 1e-9 there (the next term, x^4 / 24, moves the zero by 1e-19).
+    exact = 2 * np.pi - np.sqrt(2e-9)
+    assert s == pytest.approx(exact, abs=root_tolerance(amps, rates, 1.0 - 1e-9, 0.0, exact, 20.0))
