@@ -484,3 +484,37 @@ def first_sign_change(g, horizon, samples):
         return None
     j = start + down[0]
     return brentq(lambda x: g(x)[0], s[j], s[j + 1], xtol=1e-15, rtol=1e-15)
+
+
+# ---------------------------------------------------------------- the paper's free response
+
+def restitution_free_response(beam, n, omega, location, mass, restitution,
+                              direction="chordwise"):
+    """The paper's strike on a beam at rest, from the references only.
+
+    The post-impact velocities by :func:`post_impact_state` on :func:`modal_matrices`,
+    the rotating modes by scipy.linalg.eigh (LAPACK sygvd, no refinement), and the free
+    response q(tau) = V diag(sin(Omega tau) / Omega) etadot with etadot = V^T M qdot+.
+    Returns a namespace with freq (Omega [rad/s]), lam (Omega^2), vectors V, etadot,
+    impulse, particle_velocity, energy (1/2 qdot+^T M qdot+), modal_energy (1/2 etadot^2),
+    the matrices, and ``deflection(rows, tau)`` = rows @ q(tau) for tau >= 0.
+    """
+    from scipy.linalg import eigh
+
+    mats = modal_matrices(beam, n)
+    K = stiffness(mats, omega, direction)
+    st = post_impact_state(mats, K, omega, location, mass, restitution, direction)
+    lam, vectors = eigh(K, mats.M)
+    freq = np.sqrt(lam)
+    etadot = vectors.T @ (mats.M @ st["qdot"])
+
+    def deflection(rows, tau):
+        tau = np.atleast_1d(np.asarray(tau, float))
+        modal = np.sin(np.outer(freq, tau)) * (etadot / freq)[:, None]
+        return np.asarray(rows) @ (vectors @ modal)
+
+    return SimpleNamespace(freq=freq, lam=lam, vectors=vectors, etadot=etadot,
+                           impulse=st["impulse"], particle_velocity=st["particle_velocity"],
+                           energy=0.5 * st["qdot"] @ mats.M @ st["qdot"],
+                           modal_energy=0.5 * etadot**2, mats=mats, K=K, state=st,
+                           deflection=deflection)
