@@ -14,8 +14,21 @@ import pytest
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.impact_model import ImpactModel, Recontact
+from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
 from bladestrike.strike import sequence_many
+from bounds import EPS
 from ivp_sequence import simulate
+
+#: Agreement asked of a sequence with the reference (impulses, velocities, energy; maxima
+#: add the certified RTOL). Not derived from a bound: the reference's pieces are each good
+#: to steps x rtol (DOP853, rtol 1e-12: <= 1e-8), but an error in an event time reaches
+#: the states after it through the jump there, with an amplification over a chain of
+#: re-contacts that is not bounded here. 1e-6 is the accuracy docs/verification.md states
+#: for these tests; measured agreement over this file: <= 2e-12 relative in impulse,
+#: energy and maxima, <= 4.1e-9 s in contact times.
+SEQUENCE_RTOL = 1e-6
+#: Contact times [s], absolute, on the same footing (docs/verification.md: 1e-7 s).
+SEQUENCE_TIME_TOL = 1e-7
 
 
 @pytest.mark.parametrize("impact,damping", [("restitution", 0.0), ("restitution", 0.03),
@@ -33,12 +46,15 @@ def test_one_strike_without_recontact_is_the_single_strike_kernel(paper_solution
                         impact=impact, damping=damping)
     for k in ("beam_velocity", "particle_velocity", "impulse", "energy", "max_tip_deflection",
               "time_of_max", "max_root_moment", "time_of_max_root_moment", "contact_duration"):
+        # The first impact runs the single-strike stages (kernels/batch.py): equal bit for
+        # bit today; rtol 1e-12 (~4500 eps) leaves room for a reordered sum, not for a
+        # changed model.
         np.testing.assert_allclose(seq[k], one[k], rtol=1e-12, atol=1e-14, err_msg=k)
     assert np.all(seq["contacts"] == 1) and np.all(seq["strikes"] == 1)
     assert not seq["recontact_truncated"].any()
 
 
-def _compare(r, ref, rtol_t=1e-7, rtol=1e-6):
+def _compare(r, ref, rtol_t=SEQUENCE_TIME_TOL, rtol=SEQUENCE_RTOL):
     # Kernel result (one realization of sequence_many) against the reference dict.
     times = r["contact_times"][0]
     times = times[np.isfinite(times)]
@@ -48,13 +64,14 @@ def _compare(r, ref, rtol_t=1e-7, rtol=1e-6):
     assert r["impulse"][0] == pytest.approx(ref["impulse"], rel=rtol)
     np.testing.assert_allclose(r["per_strike"]["impulse"], ref["per_strike_impulse"], rtol=rtol)
     np.testing.assert_array_equal(r["per_strike"]["contacts"], ref["per_strike_contacts"])
+    # Velocities near 0 in both are compared absolutely: 1e-9 m/s, rtol of 1 mm/s.
     np.testing.assert_allclose(r["per_strike"]["particle_velocity"], ref["particle_velocity"],
                                rtol=rtol, atol=1e-9)
-    assert r["max_tip_deflection"][0] == pytest.approx(ref["max_tip_deflection"], rel=rtol)
-    assert r["max_root_moment"][0] == pytest.approx(ref["max_root_moment"], rel=rtol)
+    assert r["max_tip_deflection"][0] == pytest.approx(ref["max_tip_deflection"], rel=rtol + RTOL)
+    assert r["max_root_moment"][0] == pytest.approx(ref["max_root_moment"], rel=rtol + RTOL)
     assert r["energy"][0] == pytest.approx(ref["energy"], rel=rtol)
-    assert r["contact_duration"][0] == pytest.approx(ref["contact_duration"], rel=1e-6,
-                                                     abs=1e-9)
+    assert r["contact_duration"][0] == pytest.approx(ref["contact_duration"], rel=rtol,
+                                                     abs=rtol_t / 100)
 
 
 RECONTACT_CASES = [
@@ -89,7 +106,7 @@ def test_contact_model_recontact_against_solve_ivp(paper_solution):
         ref = simulate(PAPER_BEAM, 7, 5.0, [{"time": 0.0, "location": a, "mass": m,
                                              "restitution": e}], 0.1, model="contact",
                        contact_stiffness=1e5)
-        _compare(r, ref, rtol=1e-6)
+        _compare(r, ref)
         assert r["contacts"][0] >= 2
 
 
@@ -134,8 +151,19 @@ def test_sticking_releases_the_particle_at_the_points_velocity(paper_solution):
     tip = r.tip_deflection(t)
     ref = simulate(PAPER_BEAM, 7, 5.0, [{"time": 0.0, "location": 5.0, "mass": 2.0,
                                          "restitution": 0.0}], 0.1)
-    assert r.max_tip_deflection >= np.abs(tip).max() * (1 - 1e-9)
-    assert r.impulse == pytest.approx(ref["impulse"], rel=1e-6)
+    assert r.max_tip_deflection >= np.abs(tip).max() / (1 + RTOL)
+    assert r.impulse == pytest.approx(ref["impulse"], rel=SEQUENCE_RTOL)
+    # One plastic contact, then carried: released at t_r = contact_duration with the
+    # velocity of its point, omega a + d(tip)/dt (a = L), here from the engine's own
+    # history by central differences (error estimated by Richardson from h and h / 2,
+    # plus the rounding 2 eps max|tip| / h), and the same velocity as the reference's.
+    assert r.contacts == 1
+    t_r = r.contact_duration
+    rate = [(r.tip_deflection(t_r + h) - r.tip_deflection(t_r - h))[0] / (2 * h)
+            for h in (1e-5, 5e-6)]
+    allowance = abs(rate[0] - rate[1]) + 2 * EPS * np.abs(tip).max() / 5e-6
+    assert r.particle_velocity == pytest.approx(5.0 * 5.0 + rate[1], abs=allowance)
+    assert r.particle_velocity == pytest.approx(ref["particle_velocity"][0], rel=SEQUENCE_RTOL)
 
 
 def test_geometric_limit_and_contact_cap_are_flagged(paper_solution):
@@ -156,7 +184,10 @@ def test_time_history_of_a_sequence_is_continuous_and_matches_the_maxima(paper_s
     t = np.linspace(1.0, 1.3, 301)
     tip = r.tip_deflection(t)
     assert tip[0] == 0.0
-    assert np.abs(tip).max() <= r.max_tip_deflection * (1 + 1e-9)
+    # Certified: max|tip| <= M (1 + RTOL) + noise (noise ~1e-13 relative, inside RTOL).
+    assert np.abs(tip).max() <= r.max_tip_deflection * (1 + 2 * RTOL)
+    # 301 samples (1 ms apart) fall below the maximum by at most max|y''| h^2 / 8: 2 %
+    # allows a peak carried by modes up to Omega = 0.4 / h = 400 rad/s (mode 5 is 226).
     assert np.abs(tip).max() >= 0.98 * r.max_tip_deflection
     assert np.all(np.isfinite(r.root_moment(t[::30])))
 
