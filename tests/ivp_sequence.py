@@ -367,6 +367,17 @@ class _Sequence:
             self.energy = self._beam_energy()
             p.state = "gone"
 
+    def history(self, row, times):
+        """row . q(t) at ``times`` in [0, T] from the pieces' dense outputs (0 before the
+        first piece: the beam is at rest until the first arrival)."""
+        out = np.zeros(len(times))
+        for j, t in enumerate(times):
+            for a, b, f in self.pieces:
+                if a <= t <= b:
+                    out[j] = row @ f(t)[:self.n]
+                    break
+        return out
+
     def max_abs(self, row):
         """max over the window of |row . q(t)| and its time [s] (0, 0 for an empty window)."""
         n = self.n
@@ -391,7 +402,7 @@ class _Sequence:
 
 def simulate(beam, n, omega, strikes, window, *, direction="chordwise", zeta=None,
              model="restitution", contact_stiffness=1e5, recontact=True, angle=0.2,
-             max_contacts=100, chatter=1e-6, samples_per_period=64):
+             max_contacts=100, chatter=1e-6, samples_per_period=64, history_times=None):
     """A sequence of particle strikes on a beam at rest, integrated by solve_ivp.
 
     Parameters
@@ -427,6 +438,8 @@ def simulate(beam, n, omega, strikes, window, *, direction="chordwise", zeta=Non
         fraction of the particle's first is plastic and starts a sticking phase.
     samples_per_period : int
         Samples of the response per period of the fastest rotating mode for the maxima.
+    history_times : array_like, optional
+        Times [s] in [0, T] at which to return the tip deflection and the root moment.
 
     Returns
     -------
@@ -440,14 +453,15 @@ def simulate(beam, n, omega, strikes, window, *, direction="chordwise", zeta=Non
         ``time_of_max_tip`` [s] (max of |phi(1) . q| over [0, T]), ``max_root_moment``
         [N m] and ``time_of_max_root`` [s] (max of |EI / L^2 phi''(0) . q|, primes in
         x / L), ``contact_duration`` (time spent in contact or sticking, summed over
-        the particles [s]).
+        the particles [s]); with ``history_times``, ``tip_history`` [m] and
+        ``root_history`` [N m] there.
     """
     run = _Sequence(beam, n, omega, strikes, window, direction, zeta, model, contact_stiffness,
                     recontact, angle, max_contacts, chatter, samples_per_period)
     run.run()
     tip, tip_t = run.max_abs(run.tip)
     root, root_t = run.max_abs(run.root)
-    return {
+    out = {
         "contact_times": [float(t) for t in run.contact_times],
         "impulse": float(sum(p.impulse for p in run.particles)),
         "per_strike_impulse": [float(p.impulse) for p in run.particles],
@@ -461,3 +475,8 @@ def simulate(beam, n, omega, strikes, window, *, direction="chordwise", zeta=Non
         "time_of_max_root": float(root_t),
         "contact_duration": float(run.contact_duration),
     }
+    if history_times is not None:
+        times = np.asarray(history_times, float)
+        out["tip_history"] = run.history(run.tip, times)
+        out["root_history"] = run.history(run.root, times)
+    return out

@@ -166,6 +166,28 @@ def test_sticking_releases_the_particle_at_the_points_velocity(paper_solution):
     assert r.particle_velocity == pytest.approx(ref["particle_velocity"][0], rel=SEQUENCE_RTOL)
 
 
+@pytest.mark.parametrize("impact,a,m,e,zeta", [("restitution", 5.0, 0.5, 0.5, 0.0),
+                                                 ("restitution", 3.0, 1.0, 0.2, 0.02),
+                                                 ("restitution", 5.0, 2.0, 0.0, 0.0),
+                                                 ("contact", 5.0, 0.5, 0.5, 0.0)])
+def test_sequence_time_history_against_solve_ivp(paper_solution, impact, a, m, e, zeta):
+    # The tip deflection and root moment of a whole sequence (bounces, sticking, the
+    # contact model's re-engagement) at 41 times, against the reference's dense outputs;
+    # held to SEQUENCE_RTOL of each output's maximum, as the sequence's other outputs.
+    model = ImpactModel("contact", contact_stiffness=1e5) if impact == "contact" else None
+    kw = {"impact": model} if model else {}
+    r = strike(paper_solution, a, m, e, time=0.0, window=0.1, recontact=True, damping=zeta,
+               **kw)
+    t = np.linspace(0.0, 0.1, 41)
+    ref = simulate(PAPER_BEAM, 7, 5.0, [{"time": 0.0, "location": a, "mass": m,
+                                         "restitution": e}], 0.1, zeta=np.full(7, zeta),
+                   model=impact, contact_stiffness=1e5, history_times=t)
+    np.testing.assert_allclose(r.tip_deflection(t), ref["tip_history"], rtol=0,
+                               atol=SEQUENCE_RTOL * ref["max_tip_deflection"])
+    np.testing.assert_allclose(r.root_moment(t), ref["root_history"], rtol=0,
+                               atol=SEQUENCE_RTOL * ref["max_root_moment"])
+
+
 def test_geometric_limit_and_contact_cap_are_flagged(paper_solution):
     # A heavy particle is caught again and again: 0.2 rad at 5 rad/s is 40 ms.
     r = strike(paper_solution, 5.0, 0.5, 0.5, time=0.0, window=1.0, recontact=True)
