@@ -85,3 +85,36 @@ def root_tolerance(amps, rates, y0, v, s, horizon):
              + float(np.sum(np.abs(amps) * np.maximum(1.0, np.exp(rates.real * horizon)))))
     slope = abs(v - float(np.sum(amps * rates * np.exp(rates * s)).real))
     return (2 * GAP_ROUNDOFF * max(len(amps), 1) + 4) * EPS * scale / slope
+
+
+def eigen_pair_errors(ref):
+    """(relative frequency error, eigenvector angle) per mode between the engine's
+    eigen-solution and reference.restitution_free_response's (``ref``)."""
+    # Relative frequency error and eigenvector angle allowed between the engine's
+    # eigen-solution and scipy's plain eigh: each within 3 n eps lambda_max absolute on
+    # the eigenvalues (bounds.eigenvalue_error_bound, unrefined), both counted; angles by
+    # Davis-Kahan, that over the gap to the nearest other eigenvalue.
+    lam = ref.lam
+    n = len(lam)
+    e_abs = 2 * 3 * n * EPS * lam.max()
+    gaps = np.array([np.min(np.abs(np.delete(lam, k) - lam[k])) for k in range(n)])
+    return 0.5 * e_abs / lam, e_abs / gaps
+
+
+def free_response_bound(ref, rows, tau):
+    """Bound on |engine - reference| of rows @ q(tau): frequency errors grow in phase
+    (Omega tau) and amplitude (1 / Omega), eigenvector angles move both the output
+    coefficients and the modal velocities, the reference's state solve carries kappa (n + 2)
+    eps, and the sine sums round as bounds.harmonic_rounding says."""
+    rel_freq, angle = eigen_pair_errors(ref)
+    n = len(ref.lam)
+    rows = np.atleast_2d(rows)
+    tau = np.max(np.atleast_1d(tau))
+    amp = np.abs(rows @ ref.vectors) * np.abs(ref.etadot) / ref.freq          # (rows, n)
+    norm_v = np.linalg.norm(ref.vectors, 2)
+    mq = np.linalg.norm(ref.mats.M @ ref.state["qdot"])
+    cross = (np.linalg.norm(rows, axis=1)[:, None] * norm_v * mq * norm_v / ref.freq)
+    phase = amp * rel_freq * (1 + ref.freq * tau) + 2 * angle * cross
+    total = phase.sum(1) + ref.state["condition"] * (n + 2) * EPS * amp.sum(1)
+    rounding = np.array([harmonic_rounding(np.zeros(n), a, ref.freq, tau) for a in amp])
+    return total + rounding

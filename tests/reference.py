@@ -489,12 +489,13 @@ def first_sign_change(g, horizon, samples):
 # ---------------------------------------------------------------- the paper's free response
 
 def restitution_free_response(beam, n, omega, location, mass, restitution,
-                              direction="chordwise"):
+                              direction="chordwise", particle_velocity=0.0, zeta=0.0):
     """The paper's strike on a beam at rest, from the references only.
 
     The post-impact velocities by :func:`post_impact_state` on :func:`modal_matrices`,
     the rotating modes by scipy.linalg.eigh (LAPACK sygvd, no refinement), and the free
-    response q(tau) = V diag(sin(Omega tau) / Omega) etadot with etadot = V^T M qdot+.
+    response q(tau) = V eta(tau), eta_k = etadot_k exp(-zeta Omega_k tau) sin(w_k tau) / w_k
+    (w_k = Omega_k sqrt(1 - zeta^2)) with etadot = V^T M qdot+.
     Returns a namespace with freq (Omega [rad/s]), lam (Omega^2), vectors V, etadot,
     impulse, particle_velocity, energy (1/2 qdot+^T M qdot+), modal_energy (1/2 etadot^2),
     the matrices, and ``deflection(rows, tau)`` = rows @ q(tau) for tau >= 0.
@@ -503,14 +504,17 @@ def restitution_free_response(beam, n, omega, location, mass, restitution,
 
     mats = modal_matrices(beam, n)
     K = stiffness(mats, omega, direction)
-    st = post_impact_state(mats, K, omega, location, mass, restitution, direction)
+    st = post_impact_state(mats, K, omega, location, mass, restitution, direction,
+                           particle_velocity=particle_velocity)
     lam, vectors = eigh(K, mats.M)
     freq = np.sqrt(lam)
+    damped = freq * math.sqrt(1.0 - zeta * zeta)
     etadot = vectors.T @ (mats.M @ st["qdot"])
 
     def deflection(rows, tau):
         tau = np.atleast_1d(np.asarray(tau, float))
-        modal = np.sin(np.outer(freq, tau)) * (etadot / freq)[:, None]
+        modal = (np.exp(-zeta * np.outer(freq, tau)) * np.sin(np.outer(damped, tau))
+                 * (etadot / damped)[:, None])
         return np.asarray(rows) @ (vectors @ modal)
 
     return SimpleNamespace(freq=freq, lam=lam, vectors=vectors, etadot=etadot,

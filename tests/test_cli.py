@@ -6,9 +6,23 @@ import sys
 
 import numpy as np
 import pytest
+from bounds import EPS, eigenvalue_error_bound, free_response_bound, harmonic_rounding
+from reference import (
+    contact_strike,
+    dense_max_abs,
+    harmonic_max_abs,
+    modal_matrices,
+    mode_row,
+    restitution_free_response,
+    stiffness,
+)
 
-from bladestrike import PAPER_BEAM, rotating_solution
+from bladestrike import PAPER_BEAM
 from bladestrike.cli import main
+from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
+
+#: The paper's beam with its 7 modes (the CLI's defaults).
+N = 7
 
 #: DESIGN.md section 4, copied from the contract (not from the code).
 STRIKE_KEYS = ["frequencies_hz", "beam_velocity", "particle_velocity", "impulse", "energy",
@@ -28,10 +42,16 @@ def test_modes_json(capsys):
     assert list(doc) == ["omega", "frequencies_hz"]
     assert doc["omega"] == [1.0, 5.0, 10.0]
     assert np.shape(doc["frequencies_hz"]) == (3, 7)
-    # 0.6280642 Hz at omega = 1: the paper beam's first chordwise frequency (cross-checked
-    # by the published flapwise tables and the chordwise identity in test_rotating).
-    ref = rotating_solution(PAPER_BEAM, 7, 1.0).frequencies_hz
-    np.testing.assert_allclose(doc["frequencies_hz"][0], ref, rtol=1e-15)
+    # Against scipy's eigh of the reference's own matrices (own quadrature of the mpmath
+    # modes): the engine within eigenvalue_error_bound, scipy's plain solve within
+    # 3 n eps lambda_max; the frequency's relative error is half the eigenvalue's.
+    from scipy.linalg import eigh
+
+    mats = modal_matrices(PAPER_BEAM, N)
+    for omega, got in zip(doc["omega"], doc["frequencies_hz"]):
+        lam = eigh(stiffness(mats, omega, "chordwise"), mats.M, eigvals_only=True)
+        rtol = 0.5 * (eigenvalue_error_bound(lam) + 3 * N * EPS * lam.max()) / lam + 2 * EPS
+        assert np.all(np.abs(np.asarray(got) / (np.sqrt(lam) / (2 * np.pi)) - 1) <= rtol)
 
 
 def test_modes_table(capsys):
@@ -44,19 +64,117 @@ def test_modes_table(capsys):
     assert f"{f1:.6g}" in out
 
 
+def _strike_json(capsys, *argv):
+    code, out, err = run(capsys, "strike", *argv, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+def _check_maxima(doc, ref, window, time, zeta=0.0):
+    # Maxima of the reference's free response: undamped, reference.harmonic_max_abs (every
+    # interval that can hold the maximum is searched); damped, dense_max_abs. Certified:
+    # M in [max / (1 + RTOL) - noise, max], up to free_response_bound between the two
+    # eigen-solutions; the time within sqrt(2 delta y / |y''|) of an isolated maximum.
+    L, EI = PAPER_BEAM.length, PAPER_BEAM.E * PAPER_BEAM.I
+    rows = {"max_tip_deflection": mode_row(N, 1.0),
+            "max_root_moment": EI / L**2 * mode_row(N, 0.0, 2)}
+    for key, row in rows.items():
+        if zeta == 0.0:
+            b = (row @ ref.vectors) * ref.etadot / ref.freq
+            best, at = harmonic_max_abs(np.zeros(N), b, ref.freq, window, per_period=64)
+        else:
+            best, at = dense_max_abs(lambda t, row=row: ref.deflection(row[None, :], t)[0],
+                                     window, int(window * ref.freq.max() / np.pi * 100) + 1001)
+        slack = free_response_bound(ref, row, window)[0] + harmonic_rounding(
+            np.zeros(N), (row @ ref.vectors) * ref.etadot / ref.freq, ref.freq, window)
+        assert best / (1 + RTOL) - slack <= doc[key] <= best + slack, key
+        if key == "max_tip_deflection" and 0 < at < window:
+            h = 1e-4
+            y = np.abs(ref.deflection(row[None, :], [at - h, at, at + h])[0])
+            curvature = abs(y[0] - 2 * y[1] + y[2]) / h**2
+            assert doc["time_of_max"] == pytest.approx(
+                time + at, abs=np.sqrt(2 * (RTOL * best + slack) / curvature) + 1e-9)
+
+
 def test_strike_json_contract_and_values(capsys):
-    code, out, _ = run(capsys, "strike", "--omega", "5", "--location", "5", "--mass", "0.1",
-                       "--restitution", "1", "--json")
-    assert code == 0
-    doc = json.loads(out)
+    doc = _strike_json(capsys, "--omega", "5", "--location", "5", "--mass", "0.1",
+                       "--restitution", "1")
     assert list(doc) == STRIKE_KEYS
-    # Paper eq. 16 with 7 modes at the tip: sum phi_i(L)^2 = 28, rho L = 6 kg.
+    # Paper eq. 16 with 7 modes at the tip: sum phi_i(L)^2 = 28, rho L = 6 kg; G is a sum
+    # of n terms (8 n eps allowed for it and the few operations after).
     v = 5.0 * 5.0
-    assert doc["beam_velocity"] == pytest.approx(v, rel=1e-15)
-    assert doc["particle_velocity"] == pytest.approx(2 * v / (1 + 0.1 * 28 / 6), rel=1e-13)
-    assert doc["impulse"] == pytest.approx(0.1 * doc["particle_velocity"], rel=1e-13)
-    assert 1.0 <= doc["time_of_max"] <= 6.0
+    rel = 8 * N * EPS
+    assert doc["beam_velocity"] == pytest.approx(v, rel=2 * EPS)
+    assert doc["particle_velocity"] == pytest.approx(2 * v / (1 + 0.1 * 28 / 6), rel=rel)
+    assert doc["impulse"] == pytest.approx(0.1 * doc["particle_velocity"], rel=rel)
+    # E = 1/2 J^2 G for a beam at rest, G = 28 / 6.
+    assert doc["energy"] == pytest.approx(0.5 * doc["impulse"] ** 2 * 28 / 6, rel=rel)
+    ref = restitution_free_response(PAPER_BEAM, N, 5.0, 5.0, 0.1, 1.0)
+    _check_maxima(doc, ref, 5.0, 1.0)
     assert len(doc["frequencies_hz"]) == 7
+
+
+def test_strike_flapwise_moving_particle(capsys):
+    # Flapwise: no rigid speed, v_b = 0; the particle meets the beam at -10 m/s:
+    # J = m (1 + e) (v_b - v_m) / (1 + m G), v_m+ = v_m + J / m (eqs. 14-16).
+    doc = _strike_json(capsys, "--omega", "5", "--location", "5", "--mass", "0.5",
+                       "--restitution", "0.5", "--time", "0", "--window", "0.5",
+                       "--direction", "flapwise", "--particle-velocity", "-10")
+    J = 0.5 * 1.5 * 10.0 / (1 + 0.5 * 28 / 6)
+    rel = 8 * N * EPS
+    assert doc["beam_velocity"] == 0.0
+    assert doc["impulse"] == pytest.approx(J, rel=rel)
+    assert doc["particle_velocity"] == pytest.approx(-10.0 + J / 0.5, rel=rel)
+    ref = restitution_free_response(PAPER_BEAM, N, 5.0, 5.0, 0.5, 0.5, "flapwise", -10.0)
+    _check_maxima(doc, ref, 0.5, 0.0)
+
+
+def test_strike_with_damping(capsys):
+    # --damping: every mode at zeta = 0.02; the impulse is the undamped one (the beam is at
+    # rest), the maxima those of the damped reference response.
+    doc = _strike_json(capsys, "--omega", "5", "--location", "4", "--mass", "0.3",
+                       "--restitution", "0.7", "--time", "0", "--window", "0.5",
+                       "--damping", "0.02")
+    ref = restitution_free_response(PAPER_BEAM, N, 5.0, 4.0, 0.3, 0.7, zeta=0.02)
+    assert doc["impulse"] == pytest.approx(ref.impulse, rel=ref.state["condition"] * 9 * EPS
+                                           + 8 * N * EPS)
+    _check_maxima(doc, ref, 0.5, 0.0, zeta=0.02)
+
+
+def test_strike_contact_model(capsys):
+    # --impact contact: against reference.contact_strike (DOP853 in the Ritz coordinates,
+    # the reference's own matrices and dashpot); DOP853's global error <= steps * rtol.
+    doc = _strike_json(capsys, "--omega", "5", "--location", "5", "--mass", "0.5",
+                       "--restitution", "0.5", "--time", "0", "--window", "0.5",
+                       "--impact", "contact", "--contact-stiffness", "2e5")
+    ref = contact_strike(PAPER_BEAM, N, 5.0, "chordwise", 5.0, 0.5, 0.5, 2e5, 0.5)
+    ivp_err = ref["steps"] * 1e-12
+    assert doc["impulse"] == pytest.approx(ref["impulse"], rel=ivp_err)
+    assert doc["energy"] == pytest.approx(ref["energy"], rel=2 * ivp_err)
+    (tip, _), (root, _) = ref["maxima"]
+    assert doc["max_tip_deflection"] == pytest.approx(tip, rel=ivp_err + RTOL)
+    assert doc["max_root_moment"] == pytest.approx(root, rel=ivp_err + RTOL)
+
+
+def test_strike_recontact_angle_and_contact_cap(capsys):
+    # --recontact-angle 0.1 and --max-contacts 2 against the ivp reference with the same
+    # limits (tolerances as tests/test_sequence.py's SEQUENCE_RTOL and SEQUENCE_TIME_TOL).
+    from ivp_sequence import simulate
+
+    argv = ("--omega", "5", "--location", "5", "--mass", "0.5", "--restitution", "0.5",
+            "--time", "0", "--window", "0.5", "--recontact")
+    strikes = [{"time": 0.0, "location": 5.0, "mass": 0.5, "restitution": 0.5}]
+    for extra, kw in ((("--recontact-angle", "0.1"), {"angle": 0.1}),
+                      (("--max-contacts", "2"), {"max_contacts": 2})):
+        doc = _strike_json(capsys, *argv, *extra)
+        ref = simulate(PAPER_BEAM, N, 5.0, strikes, 0.5, **kw)
+        assert doc["contacts"] == len(ref["contact_times"])
+        np.testing.assert_allclose(doc["contact_times"], ref["contact_times"], rtol=0,
+                                   atol=1e-7)
+        assert doc["impulse"] == pytest.approx(ref["impulse"], rel=1e-6)
+        assert doc["max_tip_deflection"] == pytest.approx(ref["max_tip_deflection"],
+                                                          rel=1e-6 + RTOL)
+    assert doc["contacts"] == 2
 
 
 def test_strike_table(capsys):
@@ -114,8 +232,8 @@ def test_bad_input_refused(capsys, argv, name):
     out, err = capsys.readouterr()
     if name.startswith("--") or " " in name:
         assert name in err
-    else:  # the message names the parameter and its range
-        assert f"error: {name} must" in err
+    else:  # the message names the parameter (as its flag) and its range
+        assert f"error: --{name.replace('_', '-')} must" in err
     assert "Traceback" not in err and out == ""
 
 

@@ -12,7 +12,7 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
-from bounds import EPS, harmonic_rounding
+from bounds import EPS, eigen_pair_errors, free_response_bound
 from reference import mode_row, modal_matrices, restitution_free_response, textbook_modes
 
 from bladestrike import PAPER_BEAM
@@ -30,35 +30,6 @@ N, T_I = 7, 1.0
 
 def _reference(omega, location, mass=0.1, restitution=1.0):
     return restitution_free_response(PAPER_BEAM, N, omega, location, mass, restitution)
-
-
-def _eigen_errors(ref):
-    # Relative frequency error and eigenvector angle allowed between the engine's
-    # eigen-solution and scipy's plain eigh: each within 3 n eps lambda_max absolute on
-    # the eigenvalues (bounds.eigenvalue_error_bound, unrefined), both counted; angles by
-    # Davis-Kahan, that over the gap to the nearest other eigenvalue.
-    lam = ref.lam
-    e_abs = 2 * 3 * N * EPS * lam.max()
-    gaps = np.array([np.min(np.abs(np.delete(lam, k) - lam[k])) for k in range(N)])
-    return 0.5 * e_abs / lam, e_abs / gaps
-
-
-def _deflection_bound(ref, rows, tau):
-    """Bound on |engine - reference| of rows @ q(tau): frequency errors grow in phase
-    (Omega tau) and amplitude (1 / Omega), eigenvector angles move both the output
-    coefficients and the modal velocities, the reference's state solve carries kappa (n + 2)
-    eps, and the sine sums round as bounds.harmonic_rounding says."""
-    rel_freq, angle = _eigen_errors(ref)
-    rows = np.atleast_2d(rows)
-    tau = np.max(np.atleast_1d(tau))
-    amp = np.abs(rows @ ref.vectors) * np.abs(ref.etadot) / ref.freq          # (rows, N)
-    norm_v = np.linalg.norm(ref.vectors, 2)
-    mq = np.linalg.norm(ref.mats.M @ ref.state["qdot"])
-    cross = (np.linalg.norm(rows, axis=1)[:, None] * norm_v * mq * norm_v / ref.freq)
-    phase = amp * rel_freq * (1 + ref.freq * tau) + 2 * angle * cross
-    total = phase.sum(1) + ref.state["condition"] * (N + 2) * EPS * amp.sum(1)
-    rounding = np.array([harmonic_rounding(np.zeros(N), a, ref.freq, tau) for a in amp])
-    return total + rounding
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +89,7 @@ def _check_history(table, parameter, **fixed):
         assert np.all(g.loc[before, "tip_deflection"] == 0.0)
         tau = g.loc[~before, "time"].to_numpy() - T_I
         expected = ref.deflection(tip_row, tau)[0]
-        bound = _deflection_bound(ref, tip_row, tau.max())[0]
+        bound = free_response_bound(ref, tip_row, tau.max())[0]
         got = g.loc[~before, "tip_deflection"].to_numpy()
         assert np.all(np.abs(got - expected) <= CSV_RTOL * np.abs(expected) + bound)
 
@@ -141,7 +112,7 @@ def _check_spectrum(table, parameter, **fixed):
     # the state solve by 2 kappa (n + 2) eps; frequencies by their relative error.
     for value, g in table.groupby(parameter):
         ref = _reference(**{parameter: value, **fixed})
-        rel_freq, angle = _eigen_errors(ref)
+        rel_freq, angle = eigen_pair_errors(ref)
         e, total = ref.modal_energy, ref.energy
         bound = (2 * angle * np.sqrt(e * total) + angle**2 * total
                  + 2 * ref.state["condition"] * (N + 2) * EPS * e)
@@ -169,7 +140,7 @@ def _check_shapes(table, parameter, **fixed):
         xi = tuple(g["x"].to_numpy() / PAPER_BEAM.length)
         rows = textbook_modes(N, xi)[0].T                      # (points, n)
         expected = ref.deflection(rows, time - T_I)[:, 0]
-        bound = _deflection_bound(ref, rows, time - T_I)
+        bound = free_response_bound(ref, rows, time - T_I)
         got = g["deflection"].to_numpy()
         assert np.all(np.abs(got - expected) <= CSV_RTOL * np.abs(expected) + bound)
 
