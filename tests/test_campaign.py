@@ -20,11 +20,13 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from bounds import EPS
+from reference import cantilever_root_mp
 
 from bladestrike import Beam, rotating_solution, strike
 from bladestrike.campaign import read_campaign, run_campaign
 from bladestrike.cli import main
-from bladestrike.modes import mode_shapes
+from bladestrike.impact_model import ImpactModel
 from bladestrike.outputs import COLUMNS
 from bladestrike.sampling import draw
 from bladestrike.scene import load_scene, parse_scene
@@ -162,14 +164,56 @@ def test_impulse_closed_form(reference):
     df, _ = reference
     beam = Beam(hub_radius=HUB)
     a, m, e = (df[k].to_numpy() for k in ("location", "mass", "restitution"))
-    phi = mode_shapes(MODES, a / beam.length)[0]           # (n, N), int phi^2 dxi = 1
+    # phi_i(a) by the textbook form in double precision (numpy, b_i from mpmath): it loses
+    # ~exp(b_n) eps to cancellation (b_3 = 7.85: 2.6e3 eps), harmless at 3 modes.
+    b = np.array([float(cantilever_root_mp(i)) for i in range(1, MODES + 1)])[:, None]
+    z = b * a[None, :] / beam.length
+    sigma = (np.cosh(b) + np.cos(b)) / (np.sinh(b) + np.sin(b))
+    phi = np.cosh(z) - np.cos(z) - sigma * (np.sinh(z) - np.sin(z))   # int phi^2 dxi = 1
     G = (phi**2).sum(axis=0) / (beam.rho * beam.length)    # point inverse mass, beam at rest
     v = OMEGA * (HUB + a)
     J = m * (1 + e) * v / (1 + m * G)
-    np.testing.assert_allclose(df["beam_velocity"], v, rtol=1e-14)
-    np.testing.assert_allclose(df["impulse"], J, rtol=1e-12)
-    np.testing.assert_allclose(df["particle_velocity"], J / m, rtol=1e-12)
+    # G relative: 2 x the cancellation of phi plus the engine's M = rho L I to n eps.
+    rtol = 4 * float(np.exp(b.max())) * EPS + 8 * MODES * EPS
+    np.testing.assert_allclose(df["beam_velocity"], v, rtol=2 * EPS)
+    np.testing.assert_allclose(df["impulse"], J, rtol=rtol)
+    np.testing.assert_allclose(df["particle_velocity"], J / m, rtol=rtol)
     assert np.all(df["energy"] > 0) and np.all(df["max_tip_deflection"] > 0)
+
+
+SCENE_VARIANTS = {
+    # A distribution of rotor speed: each row's solution is the one at its own omega.
+    "omega distribution": ({"omega": '{ dist = "uniform", low = 3.0, high = 6.0 }'},
+                           "chordwise", 0.0, None),
+    # Flapwise bending with a particle moving at -4 m/s along it.
+    "flapwise moving particle": ({"extra": "particle_velocity = -4.0\n",
+                                  "model_extra": 'direction = "flapwise"\n'},
+                                 "flapwise", -4.0, None),
+    # The soft-body pulse, half-sine of the default duration.
+    "pulse": ({"model_extra": 'impact = "pulse"\n'}, "chordwise", 0.0, ImpactModel("pulse")),
+}
+
+
+@pytest.mark.parametrize("variant", sorted(SCENE_VARIANTS))
+def test_rows_of_scene_variants_equal_the_single_strike_api(tmp_path, variant):
+    # Row by row, the campaign computes what strike() computes from the row's inputs (the
+    # same kernels on the same inputs; rtol 1e-12 leaves room for a reordered sum only).
+    kw, direction, vm, impact = SCENE_VARIANTS[variant]
+    kw = dict(kw)
+    model_extra = kw.pop("model_extra", "")
+    text = scene_text(count=40, **kw).replace("[model]\n", "[model]\n" + model_extra)
+    df = run(tmp_path / "run", text)
+    assert len(df) == 40
+    if variant == "omega distribution":
+        assert df["omega"].between(3.0, 6.0).all() and df["omega"].nunique() == 40
+    for row in df.itertuples():
+        sol = rotating_solution(Beam(hub_radius=HUB), MODES, row.omega, direction)
+        extra = {"impact": impact} if impact is not None else {}
+        r = strike(sol, row.location, row.mass, row.restitution, time=row.time,
+                   window=WINDOW, particle_velocity=vm, **extra)
+        for col in ALL_OUTPUTS:
+            np.testing.assert_allclose(getattr(row, col), getattr(r, col), rtol=1e-12,
+                                       atol=0, err_msg=f"{variant} row {row.strike_id} {col}")
 
 
 # ---------------------------------------------------------------- determinism
