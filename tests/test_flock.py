@@ -8,6 +8,7 @@ distribution, and a resumed run against an uninterrupted one.
 import numpy as np
 import pandas as pd
 import pytest
+from bounds import EPS
 from scipy import stats
 
 from bladestrike import PAPER_BEAM, rotating_solution
@@ -71,8 +72,11 @@ def test_rows_are_realizations_computed_as_the_api_computes_them(flock_run):
                       st["restitution"], window=0.3, recontact=True, damping=0.01)
     np.testing.assert_array_equal(df["strikes"], np.diff(starts))
     np.testing.assert_array_equal(df["contacts"], r["contacts"])
-    np.testing.assert_allclose(df["impulse"], r["impulse"], rtol=1e-14)
-    np.testing.assert_allclose(df["time_of_max"], p["time"] + r["time_of_max"], rtol=1e-14)
+    # The campaign runs sequence_many on the same draws: equal up to the one addition of
+    # the row's time (1 ulp of the absolute time, rtol 4 eps).
+    for col in ("impulse", "energy", "max_tip_deflection", "particle_velocity"):
+        np.testing.assert_allclose(df[col], r[col], rtol=4 * EPS, atol=0, err_msg=col)
+    np.testing.assert_allclose(df["time_of_max"], p["time"] + r["time_of_max"], rtol=4 * EPS)
     np.testing.assert_array_equal(df["recontact_truncated"], r["recontact_truncated"])
     # The first strike's inputs describe the row; empty realizations have NaN there.
     empty = df["strikes"] == 0
@@ -87,8 +91,10 @@ def test_strike_table_adds_up_to_the_rows(flock_run):
     scene, out, df, per = flock_run
     assert len(per) == df["strikes"].sum()
     g = per.groupby("strike_id")
+    # The row's total is the per-strike impulses summed in another order: (k - 1) eps
+    # relative for k positive terms; empty rows are exactly 0 on both sides.
     np.testing.assert_allclose(g["impulse"].sum().reindex(df["strike_id"], fill_value=0.0),
-                               df["impulse"], rtol=1e-12, atol=1e-15)
+                               df["impulse"], rtol=df["strikes"].max() * EPS, atol=0)
     np.testing.assert_array_equal(g["contacts"].sum().reindex(df["strike_id"], fill_value=0),
                                   df["contacts"])
     # Arrivals sorted within each realization, inside its window; numbered from 0.
@@ -101,7 +107,8 @@ def test_strike_table_adds_up_to_the_rows(flock_run):
     # rigid omega (r + a) for the later strikes of a realization, not for the first.
     rigid = 5.0 * per["location"]
     firsts = per["strike"] == 0
-    np.testing.assert_allclose(per.loc[firsts, "beam_velocity"], rigid[firsts], rtol=1e-12)
+    # omega (r + a) with r = 0: one rounding each side.
+    np.testing.assert_allclose(per.loc[firsts, "beam_velocity"], rigid[firsts], rtol=2 * EPS)
     assert (np.abs(per.loc[~firsts, "beam_velocity"] - rigid[~firsts]) > 1e-6).mean() > 0.9
 
 
