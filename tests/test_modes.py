@@ -27,7 +27,7 @@ def test_first_roots_match_published_values():
     # lambda_i = 1.87510407, 4.69409113, 7.85475744, 10.99554073, 14.13716839.
     np.testing.assert_allclose(cantilever_roots(5),
                                [1.87510407, 4.69409113, 7.85475744, 10.99554073, 14.13716839],
-                               rtol=0, atol=5e-9)
+                               rtol=0, atol=5e-9)   # printed to 8 decimals
 
 
 @pytest.mark.parametrize("i", [1, 2, 5, 12, 20, 50, 100])
@@ -36,7 +36,9 @@ def test_eigenfunctions_match_high_precision_textbook_form(i, xi):
     _, phi, d1, d2 = textbook_mode(i, xi)
     ours = mode_shapes(i, np.array([xi]))[:, i - 1, 0]
     b = cantilever_roots(i)[-1]
-    # Absolute errors scaled by the size of each function (1, b, b^2): a few ulp times b.
+    # Absolute errors scaled by the size of each function (1, b, b^2): the root is good to
+    # 1 ulp (eps b) and b xi to 1/2 ulp more, and each of the ~8 terms (of slope <= 2 + |A|
+    # + |sigma| <= 4 in its argument) rounds too: 64 eps b.
     tol = 64 * ULP * b
     assert abs(ours[0] - phi) <= tol
     assert abs(ours[1] - d1) <= tol * b
@@ -48,19 +50,28 @@ def test_boundary_values():
     s = mode_shapes(n, np.array([0.0, 1.0]))
     b = cantilever_roots(n)
     sign = (-1.0) ** np.arange(n)
-    np.testing.assert_allclose(s[0, :, 0], 0.0, atol=1e-12)          # phi(0) = 0
-    np.testing.assert_allclose(s[1, :, 0] / b, 0.0, atol=1e-12)      # phi'(0) = 0
-    np.testing.assert_allclose(s[0, :, 1], 2.0 * sign, rtol=1e-12)   # phi(1) = 2 (-1)^(i+1)
-    np.testing.assert_allclose(s[2, :, 1] / b**2, 0.0, atol=1e-11)   # free end: phi''(1) = 0
-    np.testing.assert_allclose(s[2, :, 0] / b**2, 2.0, rtol=1e-12)   # phi''(0) = 2 b^2
+    # phi(0) = 0 exactly (every bracket of the stable form vanishes there, see modes.py),
+    # phi'(0) / b up to a few roundings of O(1) terms; the values at the free end, which the
+    # root b enters through trig terms of slope <= 4, within 4 eps b of theirs (the root's
+    # 1 ulp is eps b: 126 eps measured on phi(1) at mode 100).
+    tol = 4 * ULP * b
+    assert np.all(s[0, :, 0] == 0.0)                                   # phi(0) = 0
+    np.testing.assert_allclose(s[1, :, 0] / b, 0.0, atol=8 * ULP)      # phi'(0) = 0
+    assert np.all(np.abs(s[0, :, 1] / (2.0 * sign) - 1) <= tol)         # phi(1) = 2 (-1)^(i+1)
+    assert np.all(np.abs(s[2, :, 1] / b**2) <= tol)                     # free end: phi''(1) = 0
+    np.testing.assert_allclose(s[2, :, 0] / b**2, 2.0, rtol=8 * ULP)   # phi''(0) = 2 b^2
 
 
-def test_mass_matrix_identity_to_1e10_at_100_modes():
+def test_mass_matrix_identity_at_100_modes():
     m, kb, _, _ = dimensionless_integrals(100)
-    assert np.max(np.abs(m - np.eye(100))) < 1e-10
     b = cantilever_roots(100)
-    np.testing.assert_allclose(np.diag(kb), b**4, rtol=1e-10)
-    assert np.max(np.abs(kb - np.diag(np.diag(kb))) / b[:, None] ** 2 / b[None, :] ** 2) < 1e-10
+    # Gauss-Legendre to round-off (quadrature.py: N = 20 points x 400 panels): each entry
+    # is a sum of N products with sum |f_i f_j| w <= 1 (Cauchy-Schwarz, scaled by b_i^2
+    # b_j^2 for kb), so N eps, plus the values' own 4 eps b each (test_boundary_values).
+    tol = (20 * 400 + 8 * b.max()) * ULP
+    assert np.max(np.abs(m - np.eye(100))) <= tol
+    np.testing.assert_allclose(np.diag(kb), b**4, rtol=tol)
+    assert np.max(np.abs(kb - np.diag(np.diag(kb))) / b[:, None] ** 2 / b[None, :] ** 2) <= tol
 
 
 def test_textbook_form_fails_where_ours_does_not():
@@ -75,7 +86,8 @@ def test_textbook_form_fails_where_ours_does_not():
         naive = np.array([textbook_mode_double(b, x) for x in xi])
         ours = mode_shapes(i, xi)[0, i - 1]
         errors[i] = np.max(np.abs(naive - exact))
-        assert np.max(np.abs(ours - exact)) < 1e-13
-    assert errors[5] < 1e-8
-    assert errors[12] > 1e-3
+        assert np.max(np.abs(ours - exact)) <= 64 * ULP * b   # as above
+    # The naive form's cancellation error is ~ eps exp(b) / 2 (b = 14.1, 36.9, 43.2).
+    assert errors[5] < 1e-8                 # eps exp(14.1) / 2 = 1.5e-10
+    assert errors[12] > 1e-3                # eps exp(36.9) / 2 = 1.2e0 in size
     assert errors[14] > 1e-1
