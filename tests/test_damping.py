@@ -9,12 +9,23 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from bounds import EPS, harmonic_rounding, peak_noise
+from reference import (
+    dense_max_abs,
+    modal_solution,
+    mode_row,
+    post_impact_state,
+    wall_damping_ratio,
+)
+
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.kernels.contact import contact_damping
 from bladestrike.kernels.free import spectrum
 from bladestrike.kernels.peak import peak_abs
 from bladestrike.modes import mode_shapes
-from reference import dense_max_abs, modal_solution, post_impact_state
+from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
+
+#: DOP853's relative tolerance in the solve_ivp references of this file.
+IVP_RTOL = 1e-12
 
 
 def _damped_sum(a, b, freq, zeta):
@@ -41,9 +52,13 @@ def test_damped_peak_against_dense_oversampled_evaluation(n, duration, zeta, see
     samples = int(duration * freq.max() / (2 * np.pi) * 200) + 1001
     ref, ref_t = dense_max_abs(f, duration, samples)
     peak, tau, _ = peak_abs(a, b, spectrum(freq, z), duration, 1e-9)
-    assert peak <= ref * (1 + 1e-12) + 1e-15
-    assert peak == pytest.approx(ref, rel=2e-9)
-    assert abs(f(tau)[0]) == pytest.approx(peak, rel=1e-12)
+    # The certificate (kernels/peak.py) up to the rounding of two evaluations of the sum:
+    # the phases as in bounds.harmonic_rounding, the decays exp(-sigma t) as much again
+    # (sigma <= Omega).
+    slack = 2 * harmonic_rounding(a, b, freq, duration) + peak_noise(a, b)
+    assert peak <= ref + slack
+    assert peak >= ref / (1 + 1e-9) - slack
+    assert abs(abs(f(tau)[0]) - peak) <= slack
 
 
 def test_zero_damping_is_the_undamped_kernel(paper_solution):
@@ -80,7 +95,9 @@ def test_damped_strike_against_solve_ivp(case):
     r = strike(sol, a, m, e, time=1.0, window=window, particle_velocity=vm, damping=zeta)
     ref = post_impact_state(sol.quad, sol.stiffness, omega, a, m, e, direction,
                             particle_velocity=vm)
-    assert r.impulse == pytest.approx(ref["impulse"], rel=1e-12)
+    # The reference's (n + 2) solve to kappa (n + 2) eps; the engine's closed form n eps.
+    assert r.impulse == pytest.approx(ref["impulse"],
+                                      rel=(ref["condition"] * (n + 2) + 8 * n) * EPS)
     M = sol.quad.M
     A = np.linalg.solve(M, sol.stiffness)
     B = np.linalg.solve(M, _damping_matrix(sol, zeta))
@@ -97,11 +114,21 @@ def test_damped_strike_against_solve_ivp(case):
     for value, t_max, row in ((r.max_tip_deflection, r.time_of_max, tip_row),
                               (r.max_root_moment, r.time_of_max_root_moment, root_row)):
         ref_max, ref_t = dense_max_abs(lambda t: row @ ivp.sol(t)[:n], window, samples)
-        assert value == pytest.approx(ref_max, rel=1e-6 + 1e-8)
-        assert t_max == pytest.approx(1.0 + ref_t, abs=1e-4)
+        # DOP853's global error <= steps * rtol (local errors not amplified by a stable
+        # linear system), the engine's maxima certified to RTOL; the time of an isolated
+        # maximum within sqrt(2 delta y / |y''|), y'' from the reference's dense output.
+        ivp_err = ivp.t.size * IVP_RTOL
+        assert value == pytest.approx(ref_max, rel=RTOL + ivp_err)
+        h = 1e-3 / sol.frequencies.max()
+        lo, hi = max(ref_t - h, 0.0), min(ref_t + h, window)
+        if 0.0 < ref_t < window:
+            y = [row @ ivp.sol(x)[:n] for x in (lo, ref_t, hi)]
+            curvature = abs(y[0] - 2 * y[1] + y[2]) / h**2
+            delta = (RTOL + ivp_err) * ref_max
+            assert t_max == pytest.approx(1.0 + ref_t, abs=np.sqrt(2 * delta / curvature))
     t = np.linspace(0.0, window, 41)
     np.testing.assert_allclose(r.tip_deflection(1.0 + t), tip_row @ ivp.sol(t)[:n], rtol=0,
-                               atol=1e-8 * r.max_tip_deflection)
+                               atol=ivp.t.size * IVP_RTOL * r.max_tip_deflection)
 
 
 def test_damped_energy_decays_at_the_modal_rates(paper_solution):
@@ -120,7 +147,10 @@ def test_damped_energy_decays_at_the_modal_rates(paper_solution):
         # eta_k(t) = exp(-sigma t) etadot0 / omega_d sin(omega_d t), from rest.
         wd = freq[k] * np.sqrt(1 - zeta**2)
         expect = np.exp(-zeta * freq[k] * t) * r.etadot0[k] / wd * np.sin(wd * t)
-        np.testing.assert_allclose(eta, expect, rtol=1e-12, atol=1e-15 * abs(r.etadot0[k]))
+        # Two evaluations of one damped mode: phase and decay rounded (eps (omega_d t +
+        # sigma t) each), sin, exp and the products a few ulp.
+        bound = 2 * EPS * abs(r.etadot0[k] / wd) * (wd * t + zeta * freq[k] * t + 4)
+        assert np.all(np.abs(eta - expect) <= bound)
 
 
 @pytest.mark.parametrize("e,zeta", [(0.8, 0.05), (0.3, 0.2)])
@@ -130,10 +160,10 @@ def test_damped_contact_phase_against_solve_ivp(paper_solution, e, zeta):
     sol = paper_solution
     n = sol.n
     k, m, a = 1e5, 0.2, 5.0
-    c = contact_damping(e, k, m)
+    c = 2 * wall_damping_ratio(e) * np.sqrt(k * m)      # the reference's own dashpot
     r = strike(sol, a, m, e, time=0.0, window=0.5, impact="contact", damping=zeta)
     M = sol.quad.M
-    phi = mode_shapes(n, np.array([a / 5.0]))[0][:, 0]
+    phi = mode_row(n, a / 5.0)
     A = np.linalg.solve(M, sol.stiffness)
     B = np.linalg.solve(M, _damping_matrix(sol, np.full(n, zeta)))
     Mphi = np.linalg.solve(M, phi)
@@ -157,5 +187,8 @@ def test_damped_contact_phase_against_solve_ivp(paper_solution, e, zeta):
                     events=end)
     t_end = ivp.t_events[0][0]
     y_end = ivp.y_events[0][0]
-    assert r.contact_duration == pytest.approx(t_end, rel=1e-8)
-    assert r.impulse == pytest.approx(m * (y_end[2 * n + 1] + rigid), rel=1e-8)
+    # steps * rtol of DOP853 for the state, hence for the impulse; the end of contact is
+    # the event's root: its error in F over |F'| ~ F_max / t_e (a single force pulse).
+    ivp_err = ivp.t.size * IVP_RTOL
+    assert r.contact_duration == pytest.approx(t_end, rel=4 * ivp_err)
+    assert r.impulse == pytest.approx(m * (y_end[2 * n + 1] + rigid), rel=ivp_err)
