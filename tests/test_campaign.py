@@ -2,8 +2,9 @@
 closed-form restitution impulse, determinism across chunking, threads and strike counts,
 refusals, and resume after a real SIGKILL or a damaged chunk.
 
-Scenes are small (3 modes, 0.5 s window) so that the whole file runs in seconds; the kill
-test uses 7 modes and a 2 s window so that a chunk of 2000 strikes takes some tens of ms.
+Scenes are small (3 modes, 0.5 s window) so that the whole file runs in seconds. The kill
+test holds the run's writer after a given chunk (BLADESTRIKE_TEST_PAUSE_AFTER_CHUNK, read by
+bladestrike.campaign.parquet.write_chunk), so the kill lands part-way on any machine.
 """
 
 import importlib.metadata
@@ -336,13 +337,15 @@ def test_unstable_speed_in_omega_distribution_refused_before_writing(tmp_path, c
 
 # ---------------------------------------------------------------- resume
 
-KILL_STRIKES, KILL_CHUNK = 40000, 2000
+KILL_STRIKES, KILL_CHUNK = 10000, 500
 KILL_CHUNKS = KILL_STRIKES // KILL_CHUNK
+#: The test hook that holds a run's writer after chunk K (K:SECONDS).
+PAUSE = "BLADESTRIKE_TEST_PAUSE_AFTER_CHUNK"
 
 
 def kill_scene_text():
     return scene_text(columns=["impulse", "max_tip_deflection", "time_of_max"],
-                      count=KILL_STRIKES, seed=5, modes=7, window=2.0)
+                      count=KILL_STRIKES, seed=5, modes=MODES, window=WINDOW)
 
 
 @pytest.fixture(scope="module")
@@ -368,14 +371,19 @@ def test_resume_after_sigkill(tmp_path, kill_reference, kill_after):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "bladestrike", "run", str(scene), "--out", str(out),
            "--chunk-size", str(KILL_CHUNK), "--strikes", str(KILL_STRIKES), "--quiet"]
+    # The writer is held for 600 s after chunk kill_after - 1: at most kill_after chunks
+    # exist while the run lives, so the kill lands before its last chunk by construction.
+    env = {**os.environ, PAUSE: f"{kill_after - 1}:600"}
     killed = False
     with open(tmp_path / "stderr.txt", "w") as err:
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, cwd=tmp_path)
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, cwd=tmp_path,
+                                env=env)
         try:
-            deadline = time.monotonic() + 120
+            # A guard against a hung run only (no chunk in 10 minutes), not a timing claim.
+            deadline = time.monotonic() + 600
             while len(list(out.glob("part-*.parquet"))) < kill_after:
                 assert proc.poll() is None, f"run ended before the kill: {proc.returncode}"
-                assert time.monotonic() < deadline, "no chunks within 120 s"
+                assert time.monotonic() < deadline, "no chunks within 600 s: hung"
                 time.sleep(0.002)
             os.kill(proc.pid, signal.SIGKILL)
             killed = True
@@ -386,7 +394,7 @@ def test_resume_after_sigkill(tmp_path, kill_reference, kill_after):
     assert rc == -signal.SIGKILL, (tmp_path / "stderr.txt").read_text()
     assert not (out / "_SUCCESS").exists()
     kept = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("part-*.parquet")}
-    assert kill_after <= len(kept) < KILL_CHUNKS
+    assert len(kept) == kill_after          # the writer was held after chunk kill_after - 1
     info = run_campaign(load_scene(scene), out, resume=True)  # chunk size from the manifest
     assert info["computed"] == KILL_CHUNKS - len(kept)
     for name, ident in kept.items():  # complete chunks are kept, not rewritten

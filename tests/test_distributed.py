@@ -66,32 +66,44 @@ def test_local_cluster_rows_and_files_equal_a_local_run(tmp_path, cluster):
     assert sum(t["first"] for t in tasks) <= len({t["pid"] for t in tasks})
 
 
+PAUSE = "BLADESTRIKE_TEST_PAUSE_AFTER_CHUNK"
+
+
 def test_killed_worker_still_gives_every_row_once(tmp_path, cluster):
-    scene = parse_scene(SCENE.format(window=20.0, count=120000))
+    scene = parse_scene(SCENE.format(window=0.5, count=20000))
     ref = tmp_path / "ref"
-    run_campaign(scene, ref, chunk_size=4000)
+    run_campaign(scene, ref, chunk_size=2000)
     out = tmp_path / "dask"
     client = distributed.Client(cluster.scheduler_address)
     pids = client.run(os.getpid)
+    victim = sorted(pids)[0]
     killed = {}
 
     def killer():
-        # Kill one worker process (SIGKILL) once a few chunks are written.
+        # Kill one worker process (SIGKILL) once 3 of the 10 chunks are written. The worker
+        # that writes chunk 2 is held 10 s after it (the test hook of campaign.parquet), so
+        # the campaign cannot complete within 10 s of that chunk, however fast the machine:
+        # the kill, 10 ms after the third chunk, lands part-way.
         while len([n for n in os.listdir(out) if n.startswith("part-")]) < 3 \
                 if out.exists() else True:
             time.sleep(0.01)
         killed["chunks_then"] = len(_chunks(out))
-        os.kill(next(iter(pids.values())), signal.SIGKILL)
+        killed["complete_then"] = (out / "_SUCCESS").exists()
+        os.kill(pids[victim], signal.SIGKILL)
 
+    client.run(os.environ.__setitem__, PAUSE, "2:10")
     t = threading.Thread(target=killer)
     t.start()
-    run_campaign(scene, out, chunk_size=4000, scheduler=cluster.scheduler_address)
-    t.join()
-    client.close()
-    assert killed["chunks_then"] < 30                           # the kill came part-way
+    try:
+        run_campaign(scene, out, chunk_size=2000, scheduler=cluster.scheduler_address)
+    finally:
+        t.join()
+        client.run(os.environ.pop, PAUSE, None)     # the cluster serves the next tests
+        client.close()
+    assert not killed["complete_then"] and killed["chunks_then"] < 10   # part-way
     assert _same_files(ref, out)
     df = read_campaign(out)
-    assert df["strike_id"].is_unique and len(df) == 120000
+    assert df["strike_id"].is_unique and len(df) == 20000
     assert df.equals(read_campaign(ref))
 
 

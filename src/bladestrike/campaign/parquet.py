@@ -15,6 +15,8 @@ chunk whose main file exists is whole.
 """
 
 import json
+import os
+import time
 
 import numpy as np
 
@@ -146,7 +148,19 @@ def write_chunk(store, tables, index):
     if per is not None:
         store.write_table(per, chunk_name_strikes(index), **options)
     store.write_table(table, chunk_name(index), **options)
+    _test_pause(index)
     return table.num_rows
+
+
+def _test_pause(index):
+    # Test hook, unset in use: BLADESTRIKE_TEST_PAUSE_AFTER_CHUNK = "K[:SECONDS]" holds the
+    # writer SECONDS (default 60) after chunk K is written, so that a test can kill a run
+    # part-way however fast the machine (tests/test_campaign.py, tests/test_distributed.py).
+    spec = os.environ.get("BLADESTRIKE_TEST_PAUSE_AFTER_CHUNK")
+    if spec:
+        chunk, _, seconds = spec.partition(":")
+        if index == int(chunk):
+            time.sleep(float(seconds or 60))
 
 
 def read_campaign(out):
