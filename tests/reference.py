@@ -1,9 +1,29 @@
-"""Slow, obvious references that the fast code is held against.
+"""Slow, obvious references that the fast code is held against: the one place to look.
 
-Nothing here calls the kernels: the eigenfunctions are the textbook form in mpmath, the
-response is a direct integration of M q'' + K q = 0 (scipy solve_ivp) or a dense numpy
-evaluation of the closed form, and maxima are found by dense sampling refined by a
-bounded scalar optimiser.
+Nothing here calls the engine (imports of bladestrike: none; a Beam is read for its
+attributes only). What lives where:
+
+eigenfunctions      cantilever_root_mp, textbook_mode, textbook_modes, mode_row: the textbook
+                    form cosh - cos - sigma (sinh - sin) in mpmath
+Ritz matrices       dimensionless_matrices, modal_matrices, stiffness: Gauss-Legendre panels
+                    of the mpmath modes (M, KB, KG1, KG2, K(omega))
+restitution impact  post_impact_state: eqs. 10, 14, 15 as one numpy linear solve
+free response       integrate (DOP853 on M q'' + K q = 0), modal_solution / output_harmonics
+                    (scipy.linalg.eigh), harmonic_sum, taylor_output (series in M^-1 K),
+                    restitution_free_response (the paper's strike from the above)
+maxima              dense_max_abs (dense samples + bounded optimiser), harmonic_max_abs
+                    (every interval that can hold the maximum, Newton)
+contact model       wall_restitution (the Kelvin-Voigt oscillator in mpmath),
+                    wall_damping_ratio (its inverse), contact_strike (DOP853 with an event)
+force pulse         pulse_force, pulse_strike (DOP853 with modal damping)
+first zeros         exp_sum_gap, first_sign_change (dense samples + brentq)
+
+Beside this file: tests/ivp_sequence.py (sequences of impacts, solve_ivp from event to
+event, built on the functions here), tests/fe_beam.py (an independent finite-element model
+of the rotating beam and its contact) and tests/bounds.py (the error bounds the tolerances
+are derived from). ``bladestrike bench`` keeps its own reference in the package
+(bladestrike.bench.reference_peaks, needed at run time); tests/test_bench.py holds it
+against :func:`dense_max_abs`.
 """
 
 import functools
