@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 import pytest
+from bounds import EPS, eigenvalue_error_bound, harmonic_rounding, peak_noise
 from reference import (
     cantilever_root_mp,
     dense_max_abs,
@@ -32,7 +33,6 @@ from reference import (
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 
-EPS = np.finfo(float).eps
 #: The kernel's default peak tolerance (bladestrike.strike.DEFAULT_PEAK_RTOL).
 RTOL = 1e-6
 #: Unit beam: T = sqrt(rho L^4 / EI) = 1 s, so omega [rad/s] is gamma.
@@ -83,6 +83,26 @@ def _ivp_maxima(sol, ref, window, per_period=100):
     return tip, root, ivp
 
 
+def _ivp_error(ivp):
+    # DOP853 holds each step's local error below rtol |y| (reference.integrate: rtol
+    # 1e-12), and M q'' + K q = 0 does not amplify it (an isometry in the energy norm):
+    # the global error is at most steps * rtol relative.
+    return ivp.t.size * 1e-12
+
+
+def _solve_rtol(ref, value, n):
+    # Relative error allowed on a value of the reference's (n + 2) impact solve: kappa
+    # (n + 2) eps of the solution's norm, plus the engine's closed form (8 n eps).
+    x = np.concatenate([ref["qdot"], [ref["particle_velocity"], ref["impulse"]]])
+    return ref["condition"] * (n + 2) * EPS * np.linalg.norm(x) / abs(value) + 8 * n * EPS
+
+
+def _energy_rtol(ref, n):
+    # The energy of the reference state: the solve's error doubled in a quadratic form,
+    # the modal sum's departure from it by V^T M V - I (3 n eps) and n eps per sum.
+    return (2 * ref["condition"] * (n + 2) + 5 * n) * EPS
+
+
 # --------------------------------------------------------------------------------------
 # 100 modes in a full strike
 # --------------------------------------------------------------------------------------
@@ -103,17 +123,18 @@ def test_hundred_mode_strike(direction, location, vm, scale):
                             qdot0, vm)
     # Impulse and particle velocity against the linear solve: phi from mpmath and from the
     # stable form agree to ~1e-13 at mode 100 and the (n + 2) system has condition ~1e3.
-    assert r.impulse == pytest.approx(ref["impulse"], rel=1e-11)
-    assert r.particle_velocity == pytest.approx(ref["particle_velocity"], rel=1e-11, abs=1e-12)
+    assert r.impulse == pytest.approx(ref["impulse"], rel=_solve_rtol(ref, ref["impulse"], n))
+    assert r.particle_velocity == pytest.approx(
+        ref["particle_velocity"], rel=_solve_rtol(ref, ref["particle_velocity"], n))
     # Energy: the vibration energy of the reference state (numpy). Both are sums of ~n^2
     # products, each rounded to a few eps: 1e-12 is ~50 n eps (measured: < 1e-13).
     energy = _vibration_energy(sol, ref["q"], ref["qdot"])
-    assert r.energy == pytest.approx(energy, rel=1e-12)
-    assert r.modal_energy().sum() == pytest.approx(energy, rel=1e-12)
+    assert r.energy == pytest.approx(energy, rel=_energy_rtol(ref, n))
+    assert r.modal_energy().sum() == pytest.approx(energy, rel=_energy_rtol(ref, n))
     if not scale:
         # Beam at rest: energy identity E = 1/2 J^2 G, G = phi^T M^-1 phi (numpy solve).
         g = _inverse_mass(sol.quad, ref["phi"])
-        assert r.energy == pytest.approx(0.5 * r.impulse**2 * g, rel=1e-11)
+        assert r.energy == pytest.approx(0.5 * r.impulse**2 * g, rel=_energy_rtol(ref, n))
     # Max tip against the closed form from scipy's eigendecomposition, sampled densely.
     # Two double-precision eigendecompositions of this K (eigenvalues 20 .. 1.2e10) differ by
     # up to 3e-10 in the lowest frequencies (eps * lambda_max / lambda_k), hence 1e-9 on
@@ -137,8 +158,11 @@ def test_chordwise_identity_up_to_gamma_100(gamma):
     # under cancellation. eigh is backward stable: each eigenvalue to ~eps * lambda_max.
     c = rotating_solution(UNIT, 40, gamma, "chordwise").frequencies
     f = rotating_solution(UNIT, 40, gamma, "flapwise").frequencies
-    atol = 100 * EPS * f[-1] ** 2
-    np.testing.assert_allclose(c**2, f**2 - gamma**2, rtol=1e-12, atol=atol)
+    # Each solve within bounds.eigenvalue_error_bound; K_chord formed with eps |K| entrywise,
+    # and the squares and the subtraction (as tests/test_rotating.py's identity).
+    atol = (eigenvalue_error_bound(c**2) + eigenvalue_error_bound(f**2)
+            + 3 * EPS * (f**2 + gamma**2))
+    assert np.all(np.abs(c**2 - (f**2 - gamma**2)) <= atol)
     assert c[0] > 0.0
 
 
@@ -215,15 +239,22 @@ def test_strike_at_gamma_100_against_solve_ivp(direction):
                peak_rtol=1e-10)
     ref = post_impact_state(sol.quad, sol.stiffness, omega, 1.4, mass, 0.7, direction, q0,
                             qdot0, vm)
-    assert r.impulse == pytest.approx(ref["impulse"], rel=1e-11)   # as for 100 modes
-    (tip, tip_t), (root, root_t), _ = _ivp_maxima(sol, ref, window)
-    # DOP853 at rtol 1e-12 is good to ~1e-9 relative over ~200 periods of the fastest mode;
-    # the maxima are asked for to 1e-10.
-    assert r.max_tip_deflection == pytest.approx(tip, rel=1e-8)
-    assert r.max_root_moment == pytest.approx(root, rel=1e-8)
-    # Newton's time against the bounded optimiser's on DOP853's interpolant (~1e-9 s apart).
-    assert r.time_of_max == pytest.approx(1.0 + tip_t, abs=1e-7)
-    assert r.time_of_max_root_moment == pytest.approx(1.0 + root_t, abs=1e-7)
+    assert r.impulse == pytest.approx(ref["impulse"], rel=_solve_rtol(ref, ref["impulse"], n))
+    (tip, tip_t), (root, root_t), ivp = _ivp_maxima(sol, ref, window)
+    # The reference within _ivp_error, the maxima asked for to 1e-10.
+    err = _ivp_error(ivp) + 1e-10
+    assert r.max_tip_deflection == pytest.approx(tip, rel=err)
+    assert r.max_root_moment == pytest.approx(root, rel=err)
+    # Times of isolated maxima: within sqrt(2 err y / |y''|), y'' of the reference's
+    # dense output by a central difference.
+    tip_row, root_row = _tip_row(n), _root_row(beam, n)
+    for got, value, at, row in ((r.time_of_max, tip, tip_t, tip_row),
+                                (r.time_of_max_root_moment, root, root_t, root_row)):
+        if 0.0 < at < window:
+            h = 1e-3 / sol.frequencies.max()
+            y = [row @ ivp.sol(x)[:n] for x in (at - h, at, at + h)]
+            curvature = abs(y[0] - 2 * y[1] + y[2]) / h**2
+            assert got == pytest.approx(1.0 + at, abs=np.sqrt(2 * err * value / curvature))
 
 
 # --------------------------------------------------------------------------------------
@@ -310,15 +341,19 @@ def test_large_hub_radius_against_linear_solve_and_solve_ivp(ratio, direction):
                state=state, peak_rtol=1e-10)
     ref = post_impact_state(sol.quad, sol.stiffness, omega, location, mass, 0.5, direction,
                             q0, qdot0, vm)
-    # Chordwise the rigid speed omega (r + a) = 265 m/s at r = 10 L: exact in the linear solve.
-    assert r.beam_velocity == pytest.approx(ref["beam_velocity"], rel=1e-13)
-    assert r.impulse == pytest.approx(ref["impulse"], rel=1e-11)
-    assert r.particle_velocity == pytest.approx(ref["particle_velocity"], rel=1e-11)
-    # Energy vs numpy on the reference state: ~50 n eps, as for 100 modes.
-    assert r.energy == pytest.approx(_vibration_energy(sol, ref["q"], ref["qdot"]), rel=1e-12)
-    (tip, _), (root, _), _ = _ivp_maxima(sol, ref, window)
-    assert r.max_tip_deflection == pytest.approx(tip, rel=1e-8)   # DOP853 and peaks as above
-    assert r.max_root_moment == pytest.approx(root, rel=1e-8)
+    # v_b = omega (r + a) + phi . qdot (265 m/s chordwise at r = 10 L): n-term sums and the
+    # two forms of phi (a few eps each).
+    scale_v = abs(ref["beam_velocity"]) + np.abs(ref["phi"]) @ np.abs(qdot0)
+    assert r.beam_velocity == pytest.approx(ref["beam_velocity"], abs=(2 * n + 4) * EPS * scale_v)
+    assert r.impulse == pytest.approx(ref["impulse"], rel=_solve_rtol(ref, ref["impulse"], n))
+    assert r.particle_velocity == pytest.approx(
+        ref["particle_velocity"], rel=_solve_rtol(ref, ref["particle_velocity"], n))
+    assert r.energy == pytest.approx(_vibration_energy(sol, ref["q"], ref["qdot"]),
+                                     rel=_energy_rtol(ref, n))
+    (tip, _), (root, _), ivp = _ivp_maxima(sol, ref, window)
+    err = _ivp_error(ivp) + 1e-10                                   # and peak_rtol
+    assert r.max_tip_deflection == pytest.approx(tip, rel=err)
+    assert r.max_root_moment == pytest.approx(root, rel=err)
 
 
 @pytest.mark.parametrize("direction", ["chordwise", "flapwise"])
@@ -480,10 +515,13 @@ def test_root_impact_on_a_moving_beam_leaves_its_free_response():
     assert r.impulse == pytest.approx(0.2 * 1.9 * 2.0, rel=4 * EPS)
     assert r.particle_velocity == pytest.approx(0.9 * 2.0, rel=4 * EPS)
     ref = {"q": q0, "qdot": qdot0}
-    assert r.energy == pytest.approx(_vibration_energy(sol, q0, qdot0), rel=1e-12)
-    (tip, _), (root, _), _ = _ivp_maxima(sol, ref, 1.0)
-    assert r.max_tip_deflection == pytest.approx(tip, rel=1e-8)   # DOP853 and peaks as above
-    assert r.max_root_moment == pytest.approx(root, rel=1e-8)
+    # Energy of the untouched state: modal sum against the quadratic form (3 n eps for
+    # V^T M V - I, n eps per sum).
+    assert r.energy == pytest.approx(_vibration_energy(sol, q0, qdot0), rel=5 * n * EPS)
+    (tip, _), (root, _), ivp = _ivp_maxima(sol, ref, 1.0)
+    err = _ivp_error(ivp) + 1e-10                                   # and peak_rtol
+    assert r.max_tip_deflection == pytest.approx(tip, rel=err)
+    assert r.max_root_moment == pytest.approx(root, rel=err)
 
 
 @pytest.mark.parametrize("n", [7, 40, 100])
@@ -557,7 +595,7 @@ def test_ten_thousand_periods_flapwise_strike_has_no_drift():
     # window the two responses may drift apart by sum_k R_k |dOmega_k| window; on top,
     # 1e-11 of the peak for amplitudes and rounding.
     drift = np.sum(np.hypot(a, b) * np.abs(freq - sol.frequencies)) * window
-    tol = drift + 1e-11 * best
+    tol = drift + harmonic_rounding(a, b, freq, window) + peak_noise(a, b)
     assert r.max_tip_deflection >= best * (1 - RTOL) - tol
     assert abs(harmonic_sum(a, b, freq)(r.time_of_max)[0]) == pytest.approx(
         r.max_tip_deflection, abs=tol)
