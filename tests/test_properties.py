@@ -15,6 +15,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from bounds import EPS
+
 from bladestrike import Beam, response_series, rotating_solution, strike_many
 from bladestrike.modes import mode_shapes
 
@@ -53,23 +55,35 @@ def test_restitution_momentum_and_energy(beam, n, gamma, direction, where, log_m
     if vb <= vm:                                               # no approach: no impact
         assert j == 0.0 and vm_after == vm
         return
+    # Round-off allowances (derived, as in tests/test_impact.py): qdot+ = V etadot0 returns
+    # through the modes, V V^T M = I to ortho = 3 n eps ||V||^2 ||M||; v_b and v_b+ are
+    # n-term sums; J = m (1 + e)(v_b - v_m) / (1 + m G) carries the approach speed's error
+    # relative to v_b - v_m.
+    M = sol.quad.M
+    ortho = 3 * n * EPS * np.linalg.norm(sol.vectors, 2) ** 2 * np.linalg.norm(M, 2)
+    speeds = abs(rigid) + np.abs(phi) @ np.abs(qdot0)
+    rel_j = (2 * n + 4) * EPS * speeds / (vb - vm) + (n + 8) * EPS + ortho
     # eq. 14: M (qdot+ - qdot) = -J phi(a), to round-off of the terms involved
-    resid = sol.quad.M @ (qdot - qdot0) + j * phi
-    size = np.abs(sol.quad.M) @ (np.abs(qdot) + np.abs(qdot0)) + j * np.abs(phi)
-    assert np.all(np.abs(resid) <= 1e-10 * np.max(size))
-    # eq. 15: J = m (v_m+ - v_m)
-    assert abs(j - m * (vm_after - vm)) <= 1e-10 * max(j, 1e-300) + 1e-12 * m * scale
+    resid = M @ (qdot - qdot0) + j * phi
+    size = np.abs(M) @ (np.abs(qdot) + np.abs(qdot0)) + j * np.abs(phi)
+    assert np.all(np.abs(resid) <= (ortho + 4 * n * EPS) * np.max(size))
+    # eq. 15: J = m (v_m+ - v_m), v_m+ = v_m + J / m: two roundings
+    assert abs(j - m * (vm_after - vm)) <= 4 * EPS * m * (abs(vm) + abs(vm_after))
     # eq. 10: v_m+ - v_b+ = e (v_b - v_m), v_b+ = rigid + phi . qdot+
     vb_after = rigid + phi @ qdot
-    assert abs((vm_after - vb_after) - e * (vb - vm)) <= 1e-8 * scale
+    every = speeds + np.abs(phi) @ np.abs(qdot) + abs(vm) + abs(vm_after)
+    bound = (8 * n * EPS + ortho) * every + rel_j * j / m
+    assert abs((vm_after - vb_after) - e * (vb - vm)) <= bound
     # Energy of the beam (at rest before the strike, q = 0): the kinetic energy gained
-    # 1/2 (qdot+^T M qdot+ - qdot^T M qdot) equals J (1/2 J G - phi . qdot).
-    g = phi @ np.linalg.solve(sol.quad.M, phi)
-    gained = 0.5 * (qdot @ sol.quad.M @ qdot - qdot0 @ sol.quad.M @ qdot0)
+    # 1/2 (qdot+^T M qdot+ - qdot^T M qdot) equals J (1/2 J G - phi . qdot); both sides
+    # are differences of terms whose size bounds their rounding.
+    g = phi @ np.linalg.solve(M, phi)
+    gained = 0.5 * (qdot @ M @ qdot - qdot0 @ M @ qdot0)
     expected = j * (0.5 * j * g - phi @ qdot0)
-    assert abs(gained - expected) <= 1e-8 * (abs(expected) + 0.5 * qdot0 @ sol.quad.M @ qdot0
-                                             + 1e-300)
-    assert abs(r["energy"][0] - 0.5 * qdot @ sol.quad.M @ qdot) <= 1e-9 * r["energy"][0] + 1e-300
+    terms = qdot @ M @ qdot + qdot0 @ M @ qdot0 + j * (j * g + np.abs(phi) @ np.abs(qdot0))
+    assert abs(gained - expected) <= (8 * n * EPS + 2 * ortho + 2 * rel_j) * terms
+    # The modal energy 1/2 |etadot|^2 against 1/2 qdot+^T M qdot+, qdot+ = V etadot.
+    assert abs(r["energy"][0] - 0.5 * qdot @ M @ qdot) <= (ortho + 4 * n * EPS) * r["energy"][0]
 
 
 @settings(max_examples=40, deadline=None, derandomize=True)
