@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from bounds import EPS
 from scipy import optimize, stats
 
 from bladestrike.campaign import run_campaign
@@ -70,6 +71,17 @@ def wilson_reference(k, n, level=0.95):
     return lo, hi
 
 
+def wilson_root_tolerance(k, n, root, level=0.95):
+    """How far a root of the score equation may move with f's rounding: f is evaluated to
+    ~8 eps of its terms' size S = (k/n)^2 + p0^2 + z^2 p0 / n, so p0 to 8 eps S / |f'(p0)|,
+    plus brentq's own rtol 1e-15."""
+    z = stats.norm.ppf(0.5 + level / 2)
+    ph = k / n
+    size = ph * ph + root * root + z * z * root / n
+    slope = abs(-2 * (ph - root) - z * z * (1 - 2 * root) / n)
+    return 8 * EPS * size / slope + 1e-15 * root
+
+
 # ---------------------------------------------------------------- summarize
 
 def test_moments_and_quantiles_match_pandas(campaign):
@@ -81,11 +93,14 @@ def test_moments_and_quantiles_match_pandas(campaign):
         x = df[c]
         st = s["columns"][c]
         assert st["unit"] == UNITS[c] and st["count"] == N
-        assert st["mean"] == pytest.approx(x.mean(), rel=1e-12)
-        assert st["std"] == pytest.approx(x.std(ddof=1), rel=1e-12)
+        # Sums of N positive values in another order: N eps relative at worst; the
+        # two-pass variance adds its squares the same way (2 N eps on the std).
+        assert st["mean"] == pytest.approx(x.mean(), rel=N * EPS)
+        assert st["std"] == pytest.approx(x.std(ddof=1), rel=2 * N * EPS)
         assert set(st) == {"unit", "count", "mean", "std", *QUANTILE_KEYS}
         for key, q in QUANTILE_KEYS.items():
-            assert st[key] == pytest.approx(x.quantile(q), rel=1e-12), key
+            # Linear interpolation between order statistics: a few roundings.
+            assert st[key] == pytest.approx(x.quantile(q), rel=4 * EPS), key
 
 
 @pytest.mark.parametrize("column,q", [("max_tip_deflection", 0.9), ("impulse", 0.5),
@@ -100,10 +115,11 @@ def test_exceedance_probability(campaign, column, q):
     assert t["column"] == column and t["value"] == v
     assert t["exceedances"] == int((x > v).sum())
     assert t["probability"] == p
-    assert t["std_error"] == pytest.approx(math.sqrt(p * (1 - p) / N), rel=1e-14)
-    lo, hi = wilson_reference(t["exceedances"], N)
-    assert t["ci95_low"] == pytest.approx(lo, rel=1e-9)
-    assert t["ci95_high"] == pytest.approx(hi, rel=1e-9)
+    assert t["std_error"] == pytest.approx(math.sqrt(p * (1 - p) / N), rel=4 * EPS)
+    k = t["exceedances"]
+    lo, hi = wilson_reference(k, N)
+    assert t["ci95_low"] == pytest.approx(lo, abs=wilson_root_tolerance(k, N, lo) + 8 * EPS * lo)
+    assert t["ci95_high"] == pytest.approx(hi, abs=wilson_root_tolerance(k, N, hi) + 8 * EPS * hi)
     assert t["ci95_low"] < p < t["ci95_high"]
 
 
@@ -113,7 +129,7 @@ def test_exceedance_is_strict_and_nondegenerate_at_zero(campaign):
     (t,) = summarize(df, [("max_tip_deflection", top)])["thresholds"]  # X > max: none
     assert t["exceedances"] == 0 and t["probability"] == 0.0 and t["std_error"] == 0.0
     assert t["ci95_low"] == 0.0
-    assert t["ci95_high"] == pytest.approx(Z95**2 / (N + Z95**2), rel=1e-12)
+    assert t["ci95_high"] == pytest.approx(Z95**2 / (N + Z95**2), rel=8 * EPS)   # k = 0
 
 
 # ---------------------------------------------------------------- Wilson interval
@@ -128,8 +144,10 @@ def test_wilson_is_the_score_interval_closed_form(k, n):
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
     lo, hi = wilson_interval(k, n)
-    assert lo == pytest.approx(max(0.0, centre - half), abs=1e-12)
-    assert hi == pytest.approx(min(1.0, centre + half), abs=1e-12)
+    # The same closed form written out: a few roundings of its terms (<= 1 + z^2 / n).
+    tol = 16 * EPS * (1 + z * z / n)
+    assert lo == pytest.approx(max(0.0, centre - half), abs=tol)
+    assert hi == pytest.approx(min(1.0, centre + half), abs=tol)
     assert type(lo) is float and type(hi) is float
 
 
@@ -138,7 +156,9 @@ def test_wilson_is_the_score_interval_closed_form(k, n):
 def test_wilson_against_score_equation(k, n):
     lo, hi = wilson_interval(k, n)
     rlo, rhi = wilson_reference(k, n)
-    assert lo == pytest.approx(rlo, rel=1e-9) and hi == pytest.approx(rhi, rel=1e-9)
+    # The closed form's own rounding is a few eps of its terms (added as 8 eps of the root).
+    assert lo == pytest.approx(rlo, abs=wilson_root_tolerance(k, n, rlo) + 8 * EPS * rlo)
+    assert hi == pytest.approx(rhi, abs=wilson_root_tolerance(k, n, rhi) + 8 * EPS * rhi)
     assert 0.0 < lo < k / n < hi < 1.0
 
 
@@ -147,11 +167,11 @@ def test_wilson_at_k_zero_and_k_n(n):
     # Closed forms of the roots: k = 0 gives [0, z^2 / (n + z^2)], k = n gives [n / (n + z^2), 1].
     z2 = stats.norm.ppf(0.975) ** 2
     lo, hi = wilson_interval(0, n)
-    assert lo == pytest.approx(0.0, abs=1e-15) and 0.0 <= lo
-    assert hi == pytest.approx(z2 / (n + z2), rel=1e-12) and hi < 1.0
+    assert lo == pytest.approx(0.0, abs=16 * EPS) and 0.0 <= lo
+    assert hi == pytest.approx(z2 / (n + z2), rel=16 * EPS) and hi < 1.0
     lo, hi = wilson_interval(n, n)
-    assert lo == pytest.approx(n / (n + z2), rel=1e-12) and lo > 0.0
-    assert hi == pytest.approx(1.0, abs=1e-15) and hi <= 1.0
+    assert lo == pytest.approx(n / (n + z2), rel=16 * EPS) and lo > 0.0
+    assert hi == pytest.approx(1.0, abs=16 * EPS) and hi <= 1.0
 
 
 def test_wilson_coverage():
@@ -175,12 +195,12 @@ def test_summary_json(campaign, capsys):
     assert doc["rows"] == "strikes"
     assert doc["complete"] is True
     assert doc["strikes"] == N and list(doc["columns"]) == OUTPUTS
-    assert doc["columns"]["impulse"]["mean"] == pytest.approx(df["impulse"].mean(), rel=1e-12)
+    assert doc["columns"]["impulse"]["mean"] == pytest.approx(df["impulse"].mean(), rel=N * EPS)
     assert [t["column"] for t in doc["thresholds"]] == ["max_tip_deflection", "impulse"]
     for t, (c, v) in zip(doc["thresholds"], [("max_tip_deflection", 0.1), ("impulse", 0.2)]):
         assert set(t) == THRESHOLD_KEYS and t["value"] == v
         assert t["exceedances"] == int((df[c] > v).sum())
-        assert t["probability"] == pytest.approx((df[c] > v).mean(), rel=1e-15)
+        assert t["probability"] == pytest.approx((df[c] > v).mean(), rel=EPS)   # k / N
 
 
 def test_summary_table(campaign, capsys):
