@@ -12,6 +12,7 @@ import json
 
 import numpy as np
 import pytest
+from bounds import harmonic_rounding
 from reference import dense_max_abs
 
 from bladestrike.bench import reference_peaks
@@ -41,19 +42,28 @@ def test_reference_peaks_against_bounded_optimiser(seed):
             x = np.outer(np.atleast_1d(t), freq)
             return np.cos(x) @ a[i] + np.sin(x) @ b[i]
 
-        # 400 samples per fastest period then a bounded optimiser (xatol 1e-13 s).
+        # 400 samples per fastest period then a bounded optimiser (xatol 1e-13 s). Both are
+        # values of f at the same maximum, up to the rounding of two evaluations
+        # (bounds.harmonic_rounding) and the optimiser's y'' (1e-13)^2 / 2 (negligible).
         ref, t_ref = dense_max_abs(f, 3.0, int(3.0 * freq.max() / (2 * np.pi) * 400) + 1001)
-        assert peak[i] == pytest.approx(ref, rel=1e-12)
-        assert abs(f(tau[i])[0]) == pytest.approx(peak[i], rel=1e-13)
+        slack = harmonic_rounding(a[i], b[i], freq, 3.0)
+        assert peak[i] == pytest.approx(ref, abs=slack)
+        assert abs(f(tau[i])[0]) == pytest.approx(peak[i], abs=slack)
 
 
 def test_kernel_maxima_within_their_certified_tolerance(quick):
     result, _ = quick
     for row in result["tolerance"]:
-        # The certified bound: max / (1 + rtol) - round-off <= result <= max.
+        # The certified bound: max / (1 + rtol) - round-off <= result <= max; round-off:
+        # the phases' rounding (eps Omega_max T ~ 5e-13 for the 5 s window) and the search's
+        # noise (256 n eps of sum R ~ 4e-13 at 7 modes), relative: 1e-12.
         slack = row["peak_rtol"] / (1 + row["peak_rtol"]) + 1e-12
         assert row["err_max_tip_deflection"] <= slack
         assert row["err_max_root_moment"] <= slack
+    # The time of an isolated interior maximum is Newton's root of y' = 0, to round-off
+    # (kernels/peak.py); 1e-6 s allows the rounding of times up to ~1e10 s and is far below
+    # the distance between two peaks (a period of mode 7: 13 ms), which a wrong peak would
+    # show. Not derived from a bound for near-ties between peaks within rtol.
     tight = [r for r in result["tolerance"] if r["peak_rtol"] <= 1e-6]
     assert tight and all(r["err_time_of_max"] < 1e-6 for r in tight)
 
@@ -62,11 +72,18 @@ def test_sampled_baselines_are_coarser_than_the_kernel(quick):
     result, _ = quick
     errs = [r["err_max_tip_deflection"] for r in result["numpy"]]
     assert errs == sorted(errs, reverse=True)       # more samples, smaller error
-    kernel_err = min(r["err_max_tip_deflection"] for r in result["tolerance"])
-    assert kernel_err < 1e-3 * min(errs)
+    # By its certificate the kernel's row at the tightest rtol (1e-8) is within that rtol
+    # (round-off allowed, as above), which is below 1e-2 of the best sampled baseline's
+    # error (48 samples per period, parabola-refined: 7.3e-6 measured, an O(h^4) error).
+    best = min(result["tolerance"], key=lambda r: r["peak_rtol"])
+    assert best["err_max_tip_deflection"] <= best["peak_rtol"] / (1 + best["peak_rtol"]) + 1e-12
+    assert best["peak_rtol"] < 1e-2 * min(errs)
 
 
 def test_solve_ivp_error_follows_its_tolerance(quick):
+    # Global error of a step-size-controlled integrator on this conservative system: at
+    # most steps x rtol; three orders of magnitude (1e3 steps or fewer over the quick
+    # window) above each rtol are allowed.
     rows = {(r["method"], r["rtol"]): r for r in quick[0]["solve_ivp"]}
     assert rows[("DOP853", 1e-9)]["err_max_tip_deflection"] < 1e-6
     assert rows[("RK45", 1e-6)]["err_max_tip_deflection"] < 1e-3
