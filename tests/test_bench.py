@@ -42,12 +42,16 @@ def test_reference_peaks_against_bounded_optimiser(seed):
             x = np.outer(np.atleast_1d(t), freq)
             return np.cos(x) @ a[i] + np.sin(x) @ b[i]
 
-        # 400 samples per fastest period then a bounded optimiser (xatol 1e-13 s). Both are
-        # values of f at the same maximum, up to the rounding of two evaluations
-        # (bounds.harmonic_rounding) and the optimiser's y'' (1e-13)^2 / 2 (negligible).
+        # 400 samples per fastest period then a bounded optimiser. Both are values of f
+        # near the same maximum, up to the rounding of two evaluations
+        # (bounds.harmonic_rounding) and the optimiser's own resolution: scipy's bounded
+        # method stops at dt = sqrt(eps) |t| + xatol / 3, which costs C dt^2 / 2 of value
+        # (C = sum R_k Omega_k^2); Newton's point is the better one.
         ref, t_ref = dense_max_abs(f, 3.0, int(3.0 * freq.max() / (2 * np.pi) * 400) + 1001)
         slack = harmonic_rounding(a[i], b[i], freq, 3.0)
-        assert peak[i] == pytest.approx(ref, abs=slack)
+        curvature = float(np.sum(np.hypot(a[i], b[i]) * freq**2))
+        dt = np.sqrt(np.finfo(float).eps) * 3.0 + 1e-13
+        assert ref - slack <= peak[i] <= ref + curvature * dt**2 / 2 + slack
         assert abs(f(tau[i])[0]) == pytest.approx(peak[i], abs=slack)
 
 
