@@ -203,16 +203,20 @@ def integrate(quad, K, q0, qdot0, duration, rtol=1e-12, atol=1e-14):
 
 
 def dense_max_abs(f, duration, samples):
-    """max |f| on [0, duration]: dense sampling, then a bounded optimiser around the best sample."""
+    """max |f| on [0, duration]: dense sampling, then a bounded optimiser around the best sample.
+
+    The optimiser works in the offset u = t - lo from the bracket's start: scipy's bounded
+    method stops at sqrt(eps) |u| + xatol / 3, so in t it would resolve only sqrt(eps) t.
+    """
     t = np.linspace(0.0, duration, samples)
     y = np.abs(f(t))
     j = int(np.argmax(y))
     h = t[1] - t[0]
     lo, hi = max(0.0, t[j] - h), min(duration, t[j] + h)
-    res = minimize_scalar(lambda s: -abs(float(np.atleast_1d(f(np.array([s])))[0])),
-                          bounds=(lo, hi), method="bounded", options={"xatol": 1e-13})
+    res = minimize_scalar(lambda u: -abs(float(np.atleast_1d(f(np.array([lo + u])))[0])),
+                          bounds=(0.0, hi - lo), method="bounded", options={"xatol": 1e-13})
     if -res.fun >= y[j]:
-        return -res.fun, res.x
+        return -res.fun, lo + res.x
     return y[j], t[j]
 
 

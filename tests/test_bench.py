@@ -45,7 +45,8 @@ def test_reference_peaks_against_bounded_optimiser(seed):
         # 400 samples per fastest period then a bounded optimiser. Both are values of f
         # near the same maximum, up to the rounding of two evaluations
         # (bounds.harmonic_rounding) and the optimiser's own resolution: scipy's bounded
-        # method stops at dt = sqrt(eps) |t| + xatol / 3, which costs C dt^2 / 2 of value
+        # method stops at dt = sqrt(eps) |u| + xatol / 3 in the bracket offset u <= 2 h
+        # (bounded here by sqrt(eps) 3 s + xatol), which costs C dt^2 / 2 of value
         # (C = sum R_k Omega_k^2); Newton's point is the better one.
         ref, t_ref = dense_max_abs(f, 3.0, int(3.0 * freq.max() / (2 * np.pi) * 400) + 1001)
         slack = harmonic_rounding(a[i], b[i], freq, 3.0)
