@@ -28,6 +28,8 @@ def test_centrifugal_integrals_against_adaptive_quadrature(i, j):
                       limit=200)[0]
     ref2 = scipy_quad(lambda x: 0.5 * (1 - x * x) * di(x) * dj(x), 0, 1, epsabs=1e-13,
                       epsrel=1e-13, limit=200)[0]
+    # The double-precision textbook form loses ~eps exp(b) (b_5 = 14.1: 3e-10) to
+    # cancellation, which bounds the reference (QUADPACK to 1e-13 on top): 1e-9.
     assert kg1[i, j] == pytest.approx(ref1, rel=1e-9, abs=1e-9)
     assert kg2[i, j] == pytest.approx(ref2, rel=1e-9, abs=1e-9)
 
@@ -47,9 +49,13 @@ def test_centrifugal_integrals_of_high_modes_in_mpmath(i, j):
         pts = mpmath.linspace(0, 1, 41)
         ref1 = mpmath.quad(lambda x: (1 - x) * di(x) * dj(x), pts)
         ref2 = mpmath.quad(lambda x: (1 - x * x) / 2 * di(x) * dj(x), pts)
-    scale = float(cantilever_roots(20)[i] * cantilever_roots(20)[j])
-    assert abs(kg1[i, j] - float(ref1)) < 1e-11 * scale
-    assert abs(kg2[i, j] - float(ref2)) < 1e-11 * scale
+    # The engine's Gauss sums: N = 20 x 80 products of |phi_i' phi_j'| <= ~ b_i b_j, each
+    # value within 4 eps b of the root's ulp (test_modes): (N + 8 b_max) eps b_i b_j.
+    b = cantilever_roots(20)
+    scale = float(b[i] * b[j])
+    tol = (20 * 80 + 8 * b.max()) * EPS * scale
+    assert abs(kg1[i, j] - float(ref1)) <= tol
+    assert abs(kg2[i, j] - float(ref2)) <= tol
 
 
 def test_matrices_symmetric_and_scaled():
@@ -57,9 +63,13 @@ def test_matrices_symmetric_and_scaled():
     q = quadratures(beam, 12)
     for mat in (q.M, q.KB, q.KG1, q.KG2):
         assert np.array_equal(mat, mat.T)
-    np.testing.assert_allclose(q.M, beam.rho * beam.length * np.eye(12), atol=1e-12)
     b = cantilever_roots(12)
-    np.testing.assert_allclose(np.diag(q.KB), beam.EI * b**4 / beam.length**3, rtol=1e-11)
+    # Gauss sums of N = 20 x 48 products and the values' 4 eps b (test_modes), times the
+    # scaling's few roundings.
+    tol = (20 * 48 + 8 * b.max() + 4) * EPS
+    np.testing.assert_allclose(q.M, beam.rho * beam.length * np.eye(12), rtol=0,
+                               atol=tol * beam.rho * beam.length)
+    np.testing.assert_allclose(np.diag(q.KB), beam.EI * b**4 / beam.length**3, rtol=tol)
 
 
 def test_quadratures_computed_once_per_beam_and_mode_count(monkeypatch):
@@ -86,7 +96,8 @@ def test_mode_table_independent_values():
     # Spot check against mpmath at a strike location used throughout the tests.
     b, phi, _, _ = textbook_mode(3, 0.7)
     from bladestrike.modes import mode_shapes
-    assert mode_shapes(3, np.array([0.7]))[0, 2, 0] == pytest.approx(phi, abs=1e-14)
+    # Within 64 eps b of the mpmath value (the bound of test_modes).
+    assert mode_shapes(3, np.array([0.7]))[0, 2, 0] == pytest.approx(phi, abs=64 * EPS * b)
 
 
 @pytest.mark.parametrize("n", [7, 12])
