@@ -79,33 +79,6 @@ def arrow_schema(scene, seed, strikes):
     return pa.schema(fields, metadata=meta)
 
 
-def strike_schema():
-    """The Parquet schema of a sequence campaign's per-strike table."""
-    import pyarrow as pa
-
-    return pa.schema(_fields(STRIKE_COLUMNS, tuple(STRIKE_COLUMNS)))
-
-
-def arrow_schema(scene, seed, strikes):
-    """The Parquet schema: every column with its dtype, unit and meaning, plus provenance."""
-    import pyarrow as pa
-
-    fields = _fields(COLUMNS, INPUT_COLUMNS + scene.columns)
-    omega = scene.distributions["omega"]
-    modal = {"modes": scene.modes, "direction": scene.direction, **scene.impact.describe(),
-             "omega": omega.describe(), "damping": list(scene.damping)}
-    if scene.sequence:
-        modal["recontact"] = None if scene.recontact is None else {
-            "angle": scene.recontact.angle, "max_contacts": scene.recontact.max_contacts}
-        modal["flock"] = None if scene.flock is None else scene.flock.describe()
-    if omega.is_constant:
-        modal["frequencies_hz"] = _solution(scene, omega.p["value"]).frequencies_hz.tolist()
-    meta = {"bladestrike.version": __version__, "bladestrike.scene": scene.text,
-            "bladestrike.seed": str(seed), "bladestrike.strikes": str(strikes),
-            "bladestrike.modal_model": json.dumps(modal)}
-    return pa.schema(fields, metadata=meta)
-
-
 def chunk_table(scene, seed, strikes, chunk_size, index, schema):
     """The pyarrow Tables of chunk ``index``: its rows' inputs and requested outputs, and
     the per-strike table (None unless the scene asks for it)."""
