@@ -27,8 +27,12 @@ class Beam:
     rho : float
         Mass per unit length [kg/m], > 0.
     hub_radius : float
-        Hub radius r [m], finite. A negative value puts the root inside the axis;
+        Hub radius r [m], |r| <= 1e4 L. A negative value puts the root inside the axis;
         the rotating solution refuses speeds at which that makes the beam unstable.
+
+    The scales L, rho L and T = sqrt(rho L^4 / EI) must each lie in [1e-30, 1e30] (SI),
+    so that the model's arithmetic stays in the floating-point range
+    (:data:`bladestrike.validation.BEAM_SCALE_RANGE`).
     """
 
     length: float = 5.0
@@ -43,6 +47,7 @@ class Beam:
         object.__setattr__(self, "I", validation.positive("I", self.I, "m^4"))
         object.__setattr__(self, "rho", validation.positive("rho", self.rho, "kg/m"))
         object.__setattr__(self, "hub_radius", validation.finite("hub_radius", self.hub_radius))
+        validation.beam_scales(self.length, self.E, self.I, self.rho, self.hub_radius)
 
     @property
     def EI(self):

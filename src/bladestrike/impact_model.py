@@ -79,6 +79,13 @@ class ImpactModel:
         """Smallest e the model accepts (the contact dashpot cannot give e = 0)."""
         return CONTACT_MIN_RESTITUTION if self.kind == "contact" else 0.0
 
+    @property
+    def max_mass_ratio(self):
+        """Largest particle mass the model accepts, in beam masses rho L
+        (:data:`bladestrike.validation.MAX_MASS_RATIO`)."""
+        return validation.CONTACT_MAX_MASS_RATIO if self.kind == "contact" \
+            else validation.MAX_MASS_RATIO
+
     def contact_array(self):
         """The contact parameters as a kernel array (:mod:`bladestrike.kernels.layouts`)."""
         arr = np.empty(layouts.CONTACT_SIZE)
@@ -124,11 +131,9 @@ class ImpactModel:
         return {"impact": "restitution"}
 
 
-#: Default rotation angle [rad] for which a particle is followed after its first impact:
-#: flying straight from radius R it drifts R (1 / cos(angle) - 1), 2 % of R at 0.2 rad.
-DEFAULT_RECONTACT_ANGLE = 0.2
-#: Default cap on the contacts of one particle.
-DEFAULT_MAX_CONTACTS = 100
+#: Defaults of :class:`Recontact` (:mod:`bladestrike.validation`).
+DEFAULT_RECONTACT_ANGLE = validation.DEFAULT_RECONTACT_ANGLE
+DEFAULT_MAX_CONTACTS = validation.DEFAULT_MAX_CONTACTS
 
 
 @dataclass(frozen=True)
@@ -149,13 +154,8 @@ class Recontact:
     max_contacts: int = DEFAULT_MAX_CONTACTS
 
     def __post_init__(self):
-        angle = validation.finite("recontact_angle", self.angle)
-        if not 0.0 < angle <= np.pi / 2:
-            raise ValueError(f"recontact_angle must be in (0, pi/2] [rad], got {self.angle!r}")
-        if isinstance(self.max_contacts, bool) or not isinstance(self.max_contacts, int) \
-                or not 1 <= self.max_contacts <= 100000:
-            raise ValueError(f"max_contacts must be an integer in [1, 100000], got "
-                             f"{self.max_contacts!r}")
+        validation.recontact_angle(self.angle)
+        validation.max_contacts(self.max_contacts)
 
     @classmethod
     def of(cls, value):

@@ -160,7 +160,8 @@ def rotating_solution(beam, n, omega, direction="chordwise"):
     n : int
         Number of modes, 1..MAX_MODES.
     omega : float
-        Hub speed [rad/s], >= 0.
+        Hub speed [rad/s], in [0, MAX_GAMMA / T] (:data:`bladestrike.validation.MAX_GAMMA`:
+        a dimensionless speed gamma = omega T up to 1e4).
     direction : {"chordwise", "flapwise"}
 
     Returns
@@ -176,7 +177,7 @@ def rotating_solution(beam, n, omega, direction="chordwise"):
     if not isinstance(beam, Beam):
         raise ValueError(f"beam must be a Beam, got {type(beam).__name__}")
     n = validation.mode_count(n)
-    omega = validation.non_negative("omega", omega, "rad/s")
+    omega = validation.hub_speed(omega, beam.time_scale)
     direction = validation.choice("direction", direction, validation.DIRECTIONS)
     return _cached(beam, n, omega, direction)
 

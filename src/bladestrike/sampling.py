@@ -34,6 +34,12 @@ PARAMETERS = ("time", "location", "mass", "restitution", "omega")
 
 DISTRIBUTIONS = ("constant", "uniform", "normal", "truncnormal", "lognormal", "beta", "empirical")
 
+#: Largest |z| that numpy's Generator draws from a standard normal: its ziggurat returns
+#: r + x in the tail, x = -log(1 - u) / r with u < 1 in steps of 2^-53 and
+#: r = 3.6541528853610088, so |z| < r + 53 log(2) / r = 13.71. A lognormal therefore draws
+#: from [median exp(-13.72 sigma), median exp(13.72 sigma)].
+NORMAL_DRAW_LIMIT = 13.72
+
 _KEYS = {
     "constant": ("value",),
     "uniform": ("low", "high"),
@@ -82,6 +88,21 @@ class Distribution:
             return 0.0, math.inf  # 0 excluded: X > 0 always
         return min(p["values"]), max(p["values"])
 
+    def draws(self):
+        """Closed hull (low, high) of the values :meth:`sample` can return: the support,
+        except for the normal and the lognormal, whose draws are bounded
+        (:data:`NORMAL_DRAW_LIMIT`)."""
+        p = self.p
+        if self.dist == "normal":
+            spread = NORMAL_DRAW_LIMIT * p["std"]
+            return p["mean"] - spread, p["mean"] + spread
+        if self.dist != "lognormal":
+            return self.support()
+        spread = NORMAL_DRAW_LIMIT * p["sigma"]
+        if spread > 700.0:                     # math.exp overflows past 709.78
+            return 0.0, math.inf
+        return p["median"] * math.exp(-spread), p["median"] * math.exp(spread)
+
     def sample(self, rng, size):
         """Draw ``size`` values from the generator ``rng``."""
         p = self.p
@@ -120,7 +141,7 @@ def _fmt(v):
     return f"{v:g}"
 
 
-def parse_distribution(key, value, low, high, low_open=False):
+def parse_distribution(key, value, low, high, low_open=False, why="", cap=math.inf):
     """Build and validate a distribution given in a scene.
 
     Parameters
@@ -133,6 +154,13 @@ def parse_distribution(key, value, low, high, low_open=False):
         Physical range of the parameter; the distribution's support must lie inside.
     low_open : bool
         Whether ``low`` itself is excluded (mass > 0).
+    why : str
+        Appended to the message of a support outside the range: where the range comes from.
+    cap : float
+        Largest value accepted for a parameter whose physical range has no upper bound
+        (``high`` inf) but whose arithmetic has: the distribution's draws
+        (:meth:`Distribution.draws`: an unbounded lognormal's are bounded) must stay at
+        or below it, and must be finite.
 
     Raises
     ------
@@ -178,13 +206,20 @@ def parse_distribution(key, value, low, high, low_open=False):
     d = Distribution(dist, tuple(params))
     lo, hi = d.support()
     bad_low = lo <= low if low_open else lo < low
-    # lognormal values are > 0 even though its hull starts at 0.
+    # lognormal values are > 0 even though its hull starts at 0 (unless they underflow).
     if dist == "lognormal" and low_open and low == 0.0:
-        bad_low = False
+        bad_low = not d.draws()[0] > 0.0
     if bad_low or hi > high:
         rng = f"{'(' if low_open else '['}{low:g}, {high:g}]"
         raise ValueError(f"{key}: {d.describe()} can produce values in [{lo:g}, {hi:g}], "
-                         f"outside the allowed range {rng}")
+                         f"outside the allowed range {rng}{why}")
+    bottom, top = d.draws()
+    if not (math.isfinite(bottom) and math.isfinite(top)):
+        raise ValueError(f"{key}: {d.describe()} can draw values in [{bottom:g}, {top:g}]; "
+                         f"its draws must be finite")
+    if not top <= cap:
+        raise ValueError(f"{key}: {d.describe()} can draw values up to {top:g}, above the "
+                         f"largest accepted, {cap:g}{why}")
     return d
 
 
