@@ -4,7 +4,9 @@ Each figure scene is a TOML file:
 
     [figure]  kind = "history" | "spectrum" | "shapes" | "sweep", title
     [beam]    length, E, I, rho, hub_radius          (optional; default: paper Table 1)
-    [model]   modes, direction, impact = "restitution"
+    [model]   every key of a campaign scene's [model] (modes, direction, impact and its
+              parameters, damping, peak_rtol, linear_limit, recontact...), parsed by
+              :func:`bladestrike.scene.parse_model` and honoured by every strike
     [strike]  time, omega, location, mass, restitution, window  (all but the swept one)
     [sweep]   parameter, and either values = [...] or low, high, count, spacing = "linear"|"log"
     [plot]    history: t_end, samples; shapes: shape_times, samples;
@@ -27,16 +29,23 @@ from .atomic import atomic_path
 from .beam import Beam
 from .outputs import COLUMNS
 from .rotating import rotating_solution
+from .scene import Model, parse_beam, parse_model
 from .shipped import shipped_scene
-from .strike import DEFAULT_TIME, DEFAULT_WINDOW, strike
+from .strike import strike
 
 KINDS = ("history", "spectrum", "shapes", "sweep")
 SWEEP_PARAMETERS = ("omega", "location", "mass", "restitution")
 SWEEP_OUTPUTS = ("beam_velocity", "particle_velocity", "impulse", "energy",
                  "max_tip_deflection", "max_root_moment")
 _STRIKE_KEYS = ("time", "omega", "location", "mass", "restitution", "window")
-_PLOT_KEYS = {"history": ("t_end", "samples"), "shapes": ("shape_times", "samples"),
-              "spectrum": ("ratio",), "sweep": ("outputs",)}
+#: The [plot] keys of each kind of figure and their defaults.
+_PLOT_DEFAULTS = {"history": {"t_end": 10.0, "samples": 2001},
+                  "shapes": {"shape_times": [1.001, 3.0], "samples": 201},
+                  "spectrum": {"ratio": False}, "sweep": {"outputs": ["max_tip_deflection"]}}
+_PLOT_KEYS = {kind: tuple(keys) for kind, keys in _PLOT_DEFAULTS.items()}
+#: Most samples of a history or a shape, and most values of a sweep.
+MAX_SAMPLES = 100_000
+MAX_SWEEP = 10_000
 _LABELS = {"omega": ("hub speed", "rad/s"), "location": ("impact location a", "m"),
            "mass": ("particle mass m", "kg"), "restitution": ("coefficient of restitution e", "1")}
 
@@ -58,14 +67,17 @@ class FigureScene:
     parameter: str
     values: np.ndarray
     plot: dict = field(default_factory=dict)
+    model: Model = None
 
     def strikes(self):
-        """Yield (sweep value, StrikeResult) for every value of the sweep."""
+        """Yield (sweep value, StrikeResult) for every value of the sweep, each computed
+        with every option of the scene's [model] (impact model, damping, ...)."""
+        options = self.model.strike_options() if self.model is not None else {}
         for v in self.values:
             p = dict(self.strike, **{self.parameter: float(v)})
             sol = rotating_solution(self.beam, self.modes, p["omega"], self.direction)
             yield float(v), strike(sol, p["location"], p["mass"], p["restitution"],
-                                   time=p["time"], window=p["window"])
+                                   time=p["time"], window=p["window"], **options)
 
 
 def load_figure_scene(path):
@@ -89,61 +101,90 @@ def _parse(name, doc):
     validation.known_keys("scene", doc, ("figure", "beam", "model", "strike", "sweep", "plot"))
     fig = validation.known_keys("[figure]", doc.get("figure", {}), ("kind", "title"))
     kind = validation.choice("[figure].kind", fig.get("kind"), KINDS)
-    beam_t = validation.known_keys("[beam]", doc.get("beam", {}),
-                                   ("length", "E", "I", "rho", "hub_radius"))
-    with validation.section("[beam]"):
-        beam = Beam(**beam_t)
-    model = validation.known_keys("[model]", doc.get("model", {}),
-                                  ("modes", "direction", "impact"))
-    with validation.section("[model]"):
-        modes = validation.mode_count(model.get("modes", 7))
-    direction = validation.choice("[model].direction", model.get("direction", "chordwise"),
-                                  validation.DIRECTIONS)
-    validation.choice("[model].impact", model.get("impact", "restitution"),
-                      validation.IMPACT_MODELS)
+    title = fig.get("title", name)
+    if not isinstance(title, str):
+        raise ValueError(f"[figure].title must be a string, got {title!r}")
+    beam = parse_beam(doc.get("beam", {}))
+    model = parse_model(doc.get("model", {}))
+    if kind == "spectrum" and model.recontact is not None:
+        raise ValueError("[model].recontact must be false in a spectrum figure: a re-contact "
+                         "sequence is not one free response, so it has no modal energies")
     strike_t = validation.known_keys("[strike]", doc.get("strike", {}), _STRIKE_KEYS)
     sweep = validation.known_keys("[sweep]", doc.get("sweep", {}),
                                   ("parameter", "values", "low", "high", "count", "spacing"))
     parameter = validation.choice("[sweep].parameter", sweep.get("parameter"), SWEEP_PARAMETERS)
     values = _sweep_values(sweep)
-    params = {"time": DEFAULT_TIME, "window": DEFAULT_WINDOW, **strike_t}
+    params = {"time": validation.DEFAULT_TIME, "window": validation.DEFAULT_WINDOW, **strike_t}
     missing = [k for k in SWEEP_PARAMETERS if k != parameter and k not in params]
     if missing:
         raise ValueError(f"[strike].{missing[0]} is required (it is not swept)")
     if parameter in strike_t:
         raise ValueError(f"[strike].{parameter} is also the swept parameter; give it once")
-    plot = validation.known_keys("[plot]", doc.get("plot", {}), _PLOT_KEYS[kind])
-    if kind == "sweep":
-        outs = plot.get("outputs", ["max_tip_deflection"])
+    plot = _plot(kind, validation.known_keys("[plot]", doc.get("plot", {}), _PLOT_KEYS[kind]))
+    # Validate every strike of the sweep now, before anything is computed or written.
+    for v in values:
+        p = dict(params, **{parameter: float(v)})
+        omega = validation.hub_speed(p["omega"], beam.time_scale, "[strike].omega")
+        validation.in_range("[strike].location", p["location"], 0.0, beam.length, "m")
+        validation.mass("[strike].mass", p["mass"], beam, model.impact.max_mass_ratio)
+        validation.in_range("[strike].restitution", p["restitution"],
+                            model.impact.min_restitution, 1.0)
+        validation.non_negative("[strike].time", p["time"], "s")
+        with validation.section("[strike].omega"):
+            sol = rotating_solution(beam, model.modes, omega, model.direction)
+        fastest = float(sol.frequencies[-1])
+        validation.window(p["window"], fastest, model.modes, "[strike].window")
+        # The responses drawn after the strike obey the window's limit too.
+        ends = {"t_end": [plot["t_end"]] if "t_end" in plot else [],
+                "shape_times": plot.get("shape_times", [])}
+        for key, times in ends.items():
+            for t in times:
+                if t > p["time"]:
+                    validation.window(t - p["time"], fastest, model.modes,
+                                      f"[plot].{key} - [strike].time")
+    params = {k: float(v) for k, v in params.items()}
+    return FigureScene(name, kind, title, beam, model.modes, model.direction, params,
+                       parameter, values, plot, model)
+
+
+def _plot(kind, table):
+    # The [plot] table of a figure of this kind, validated, with its defaults filled in.
+    plot = {**_PLOT_DEFAULTS[kind], **table}
+    if "t_end" in table:
+        plot["t_end"] = validation.positive("[plot].t_end", plot["t_end"], "s")
+    if "samples" in table:
+        plot["samples"] = validation.integer("[plot].samples", plot["samples"], 2, MAX_SAMPLES)
+    if "shape_times" in table:
+        times = plot["shape_times"]
+        if not isinstance(times, list) or not 1 <= len(times) <= 10:
+            raise ValueError(f"[plot].shape_times must be a list of 1 to 10 times [s], got "
+                             f"{times!r}")
+        plot["shape_times"] = [validation.non_negative("[plot].shape_times", t, "s")
+                               for t in times]
+    if "ratio" in table:
+        validation.flag("[plot].ratio", plot["ratio"])
+    if "outputs" in table:
+        outs = plot["outputs"]
         if not isinstance(outs, list) or not 1 <= len(outs) <= 2:
             raise ValueError("[plot].outputs must be a list of one or two output names")
         for o in outs:
             validation.choice("[plot].outputs", o, SWEEP_OUTPUTS)
-    scene = FigureScene(name, kind, fig.get("title", name), beam, modes, direction, params,
-                        parameter, values, plot)
-    # Validate every strike of the sweep now, before anything is computed or written.
-    for v in values:
-        p = dict(params, **{parameter: float(v)})
-        validation.non_negative("[strike].omega", p["omega"], "rad/s")
-        validation.in_range("[strike].location", p["location"], 0.0, beam.length, "m")
-        validation.positive("[strike].mass", p["mass"], "kg")
-        validation.in_range("[strike].restitution", p["restitution"], 0.0, 1.0)
-        validation.non_negative("[strike].time", p["time"], "s")
-        validation.positive("[strike].window", p["window"], "s")
-    return scene
+    return plot
 
 
 def _sweep_values(sweep):
     if "values" in sweep:
         if set(sweep) & {"low", "high", "count", "spacing"}:
             raise ValueError("[sweep] takes either values or low/high/count, not both")
-        values = np.asarray(sweep["values"], dtype=float)
+        values = sweep["values"]
+        if not isinstance(values, list) or not 1 <= len(values) <= MAX_SWEEP:
+            raise ValueError(f"[sweep].values must be a list of 1 to {MAX_SWEEP} numbers, got "
+                             f"{values!r}")
+        values = np.array([validation.finite("[sweep].values", v) for v in values])
     else:
         low = validation.finite("[sweep].low", sweep.get("low", math.nan))
         high = validation.finite("[sweep].high", sweep.get("high", math.nan))
-        count = sweep.get("count", 51)
-        if not isinstance(count, int) or not 2 <= count <= 10_000:
-            raise ValueError(f"[sweep].count must be an integer in [2, 10000], got {count!r}")
+        count = validation.integer("[sweep].count", sweep.get("count", 51), 2, MAX_SWEEP)
         spacing = validation.choice("[sweep].spacing", sweep.get("spacing", "linear"),
                                     ("linear", "log"))
         if spacing == "log":
@@ -164,17 +205,18 @@ def compute_table(scene):
     rows = []
     for v, r in scene.strikes():
         if scene.kind == "history":
-            t = np.linspace(0.0, float(scene.plot.get("t_end", 10.0)),
-                            int(scene.plot.get("samples", 2001)))
+            t = np.linspace(0.0, scene.plot["t_end"], scene.plot["samples"])
             rows.append(pd.DataFrame({par: v, "time": t, "tip_deflection": r.tip_deflection(t)}))
         elif scene.kind == "spectrum":
             e = r.modal_energy()
+            total = e.sum()          # 0 when nothing struck the beam: then no share either
+            ratio = e / total if total > 0.0 else np.zeros_like(e)
             rows.append(pd.DataFrame({par: v, "mode": np.arange(1, e.size + 1),
                                       "frequency_hz": r.solution.frequencies_hz, "energy": e,
-                                      "energy_ratio": e / e.sum()}))
+                                      "energy_ratio": ratio}))
         elif scene.kind == "shapes":
-            x = np.linspace(0.0, scene.beam.length, int(scene.plot.get("samples", 201)))
-            for t in scene.plot.get("shape_times", [1.001, 3.0]):
+            x = np.linspace(0.0, scene.beam.length, scene.plot["samples"])
+            for t in scene.plot["shape_times"]:
                 rows.append(pd.DataFrame({par: v, "time": float(t), "x": x,
                                           "deflection": r.shape(x, t)}))
         else:
@@ -222,7 +264,7 @@ def plot_table(scene, table, path):
             ax.set_ylabel("tip deflection u2(L, t) [m]")
             ax.legend()
         elif scene.kind == "spectrum":
-            y = "energy_ratio" if scene.plot.get("ratio", False) else "energy"
+            y = "energy_ratio" if scene.plot["ratio"] else "energy"
             markers = ["o", "s", "^"]
             for i, (v, g) in enumerate(table.groupby(par)):
                 ax.vlines(g["frequency_hz"], 0, g[y], colors=f"C{i}", lw=1.5)
@@ -234,7 +276,7 @@ def plot_table(scene, table, path):
             ax.set_ylim(bottom=0)
             ax.legend()
         else:
-            outs = scene.plot.get("outputs", ["max_tip_deflection"])
+            outs = scene.plot["outputs"]
             ax.plot(table[par], table[outs[0]], "-", color="C0", label=_label(outs[0]))
             ax.set_ylabel(_label(outs[0]), color="C0")
             if par == "mass" and outs[0] == "particle_velocity":
@@ -271,7 +313,7 @@ def _fixed_text(scene):
                      if k != scene.parameter)
 
 
-def key_numbers(beam=None, modes=7):
+def key_numbers(beam=None, modes=validation.DEFAULT_MODES):
     """Headline numbers of the paper's case (chordwise, 7 modes unless told).
 
     Returns a dict: rotating frequencies [Hz] at omega = 1, 5, 10 rad/s; and, for

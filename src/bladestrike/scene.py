@@ -36,7 +36,7 @@ from . import validation
 from .beam import Beam
 from .impact_model import ImpactModel, Recontact
 from .outputs import COLUMNS, OUTPUT_COLUMNS, searches
-from .rotating import check_speed_range
+from .rotating import check_speed_range, rotating_solution
 from .sampling import Flock, parse_distribution, parse_flock
 
 _SECTIONS = {
@@ -57,8 +57,60 @@ _IMPACT_KEYS = {"impact": "kind", "contact_stiffness": "contact_stiffness",
                 "projectile_density": "projectile_density",
                 "projectile_aspect": "projectile_aspect"}
 
-#: Largest campaign accepted (strike ids are int64; this keeps memory per chunk sane).
-MAX_STRIKES = 10**12
+#: Largest campaign accepted, and the checks of a strike count and a seed (validation).
+MAX_STRIKES = validation.MAX_STRIKES
+strike_count = validation.strike_count
+seed_value = validation.seed_value
+
+
+@dataclass(frozen=True)
+class Model:
+    """The validated [model] table of a scene: every option of a strike but the strike
+    itself (shared by campaign scenes and the paper's figure scenes)."""
+
+    modes: int
+    direction: str
+    impact: ImpactModel
+    peak_rtol: float
+    linear_limit: float
+    damping: tuple
+    recontact: Recontact = None
+
+    def strike_options(self):
+        """The keyword arguments of :func:`bladestrike.strike.strike` this model sets."""
+        return {"peak_rtol": self.peak_rtol, "linear_limit": self.linear_limit,
+                "impact": self.impact, "damping": self.damping,
+                "recontact": self.recontact if self.recontact is not None else False}
+
+
+def parse_beam(table):
+    """The :class:`Beam` of a scene's [beam] table (default: the paper's Table 1)."""
+    validation.known_keys("[beam]", table, _SECTIONS["beam"])
+    with validation.section("[beam]"):
+        return Beam(**table)
+
+
+def parse_model(table):
+    """The :class:`Model` of a scene's [model] table; errors name ``[model].key``."""
+    validation.known_keys("[model]", table, _SECTIONS["model"])
+    with validation.section("[model]"):
+        modes = validation.mode_count(table.get("modes", validation.DEFAULT_MODES))
+        direction = validation.choice("direction", table.get(
+            "direction", validation.DEFAULT_DIRECTION), validation.DIRECTIONS)
+        peak_rtol = validation.peak_rtol(table.get("peak_rtol", validation.DEFAULT_PEAK_RTOL))
+        linear_limit = validation.linear_limit(
+            table.get("linear_limit", validation.DEFAULT_LINEAR_LIMIT))
+        impact = ImpactModel(**{_IMPACT_KEYS[k]: v for k, v in table.items()
+                                if k in _IMPACT_KEYS})
+        damping = validation.damping(table.get("damping", validation.DEFAULT_DAMPING), modes)
+        follow = validation.flag("recontact", table.get("recontact", False))
+        validation.recontact(follow, impact.kind,
+                             "recontact_angle" in table or "max_contacts" in table)
+        recontact = Recontact(table.get("recontact_angle", Recontact.angle),
+                              table.get("max_contacts", Recontact.max_contacts)) \
+            if follow else None
+    return Model(modes, direction, impact, peak_rtol, linear_limit, tuple(damping.tolist()),
+                 recontact)
 
 
 @dataclass(frozen=True)
@@ -101,20 +153,6 @@ class Scene:
         return hashlib.sha256(self.text.encode()).hexdigest()
 
 
-def strike_count(name, value):
-    """Validate a strike count (int in [1, MAX_STRIKES])."""
-    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_STRIKES:
-        raise ValueError(f"{name} must be an integer in [1, {MAX_STRIKES}], got {value!r}")
-    return value
-
-
-def seed_value(name, value):
-    """Validate a seed (int in [0, 2**63 - 1])."""
-    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**63:
-        raise ValueError(f"{name} must be an integer in [0, 2^63 - 1], got {value!r}")
-    return value
-
-
 def parse_scene(text):
     """Validate the TOML text of a scene and return a :class:`Scene`."""
     try:
@@ -124,31 +162,9 @@ def parse_scene(text):
     validation.known_keys("scene", doc, _SECTIONS)
     sec = {name: validation.known_keys(f"[{name}]", doc.get(name, {}), keys)
            for name, keys in _SECTIONS.items()}
-    with validation.section("[beam]"):
-        beam = Beam(**sec["beam"])
-    model = sec["model"]
-    with validation.section("[model]"):
-        modes = validation.mode_count(model.get("modes", 7))
-        peak_rtol = validation.peak_rtol(model.get("peak_rtol", 1e-6))
-        linear_limit = validation.linear_limit(
-            model.get("linear_limit", validation.DEFAULT_LINEAR_LIMIT))
-    direction = validation.choice("[model].direction", model.get("direction", "chordwise"),
-                                  validation.DIRECTIONS)
-    with validation.section("[model]"):
-        impact = ImpactModel(**{_IMPACT_KEYS[k]: v for k, v in model.items()
-                                if k in _IMPACT_KEYS})
-        damping = validation.damping(model.get("damping", 0.0), modes)
-        follow = model.get("recontact", False)
-        if not isinstance(follow, bool):
-            raise ValueError(f"recontact must be true or false, got {follow!r}")
-        recontact = Recontact(model.get("recontact_angle", Recontact.angle),
-                              model.get("max_contacts", Recontact.max_contacts)) \
-            if follow else None
-        if not follow and ("recontact_angle" in model or "max_contacts" in model):
-            raise ValueError("recontact_angle and max_contacts need recontact = true")
-        if recontact is not None and impact.kind == "pulse":
-            raise ValueError("recontact must be false with impact = 'pulse' (the soft body "
-                             "is consumed by its squash-up)")
+    beam = parse_beam(sec["beam"])
+    model = parse_model(sec["model"])
+    modes, direction, impact = model.modes, model.direction, model.impact
     for sec_name, key in (("rotor", "omega"), ("window", "duration"), ("strikes", "count"),
                           ("strikes", "seed"), ("outputs", "columns")):
         if key not in sec[sec_name]:
@@ -162,18 +178,32 @@ def parse_scene(text):
             raise ValueError(f"[strikes].{key} is required")
     L = beam.length
     inf = float("inf")
+    # Speeds and masses have no physical upper bound, only the arithmetic's (validation).
+    top_speed = validation.MAX_GAMMA / beam.time_scale
+    top_mass = impact.max_mass_ratio * beam.mass
     dists = {
         "time": parse_distribution("[strikes].time", st["time"], 0.0, inf),
         "location": parse_distribution("[strikes].location", st["location"], 0.0, L),
-        "mass": parse_distribution("[strikes].mass", st["mass"], 0.0, inf, low_open=True),
+        "mass": parse_distribution("[strikes].mass", st["mass"], 0.0, inf, low_open=True,
+                                   cap=top_mass, why=f" ({impact.max_mass_ratio:g} beam "
+                                                     f"masses rho L)"),
         "restitution": parse_distribution("[strikes].restitution", st["restitution"],
                                           impact.min_restitution, 1.0),
-        "omega": parse_distribution("[rotor].omega", sec["rotor"]["omega"], 0.0, inf),
+        "omega": parse_distribution("[rotor].omega", sec["rotor"]["omega"], 0.0, inf,
+                                    cap=top_speed,
+                                    why=f" (gamma = omega T <= {validation.MAX_GAMMA:g})"),
     }
+    speeds = dists["omega"].draws()
     with validation.section("[rotor].omega"):
-        check_speed_range(beam, modes, direction, *dists["omega"].support())
-    particle_velocity = validation.finite("[strikes].particle_velocity",
-                                          st.get("particle_velocity", 0.0))
+        check_speed_range(beam, modes, direction, *speeds)
+    # The fastest mode's frequency is convex in omega^2 (the largest eigenvalue of
+    # K = KB + omega^2 G): over the speeds it is largest at one of the two ends.
+    fastest = max(rotating_solution(beam, modes, w, direction).frequencies[-1] for w in speeds)
+    validation.window(window, float(fastest), modes, "[window].duration")
+    speed = validation.particle_velocity_bound(beam)
+    particle_velocity = validation.in_range(
+        "[strikes].particle_velocity",
+        st.get("particle_velocity", validation.DEFAULT_PARTICLE_VELOCITY), -speed, speed, "m/s")
     cols = sec["outputs"]["columns"]
     if not isinstance(cols, list) or not cols:
         raise ValueError("[outputs].columns must be a non-empty list of output names")
@@ -181,14 +211,12 @@ def parse_scene(text):
         validation.choice("[outputs].columns", c, OUTPUT_COLUMNS)
     if len(set(cols)) != len(cols):
         raise ValueError("[outputs].columns lists a column twice")
-    strike_table = sec["outputs"].get("strike_table", False)
-    if not isinstance(strike_table, bool):
-        raise ValueError(f"[outputs].strike_table must be true or false, got {strike_table!r}")
+    strike_table = validation.flag("[outputs].strike_table",
+                                   sec["outputs"].get("strike_table", False))
     flock = parse_flock(sec["flock"], window) if "flock" in doc else None
-    return Scene(text, beam, modes, direction, impact, peak_rtol, linear_limit,
-                 window, count, seed,
-                 particle_velocity, dists, tuple(cols), tuple(damping.tolist()), recontact,
-                 flock, strike_table)
+    return Scene(text, beam, modes, direction, impact, model.peak_rtol, model.linear_limit,
+                 window, count, seed, particle_velocity, dists, tuple(cols), model.damping,
+                 model.recontact, flock, strike_table)
 
 
 def load_scene(path):
