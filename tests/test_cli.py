@@ -232,8 +232,8 @@ def test_bad_input_refused(capsys, argv, name):
     out, err = capsys.readouterr()
     if name.startswith("--") or " " in name:
         assert name in err
-    else:  # the message names the parameter and its range
-        assert f"error: {name} must" in err
+    else:  # the message names the parameter (as its flag) and its range
+        assert f"error: --{name.replace('_', '-')} must" in err
     assert "Traceback" not in err and out == ""
 
 

@@ -169,8 +169,8 @@ columns = ["impulse", "contact_duration"]
 
 @pytest.mark.parametrize("flags,message", [
     (["--impact", "contact", "--restitution", "0"], "restitution must be in [0.001, 1]"),
-    (["--impact", "contact", "--contact-stiffness", "0"], "contact_stiffness must be > 0"),
-    (["--impact", "pulse", "--pulse-duration", "-1"], "pulse_duration must be > 0 [s]"),
+    (["--impact", "contact", "--contact-stiffness", "0"], "--contact-stiffness must be > 0"),
+    (["--impact", "pulse", "--pulse-duration", "-1"], "--pulse-duration must be > 0 [s]"),
 ])
 def test_cli_refuses_bad_impact_parameters(capsys, flags, message):
     from bladestrike.cli import main

@@ -95,7 +95,7 @@ def test_cli_prints_one_warning_line_and_keeps_the_json_clean(capsys):
     code = main(["strike", "--omega", "5", "--location", "5", "--mass", "0.1",
                  "--restitution", "1", "--linear-limit", "2"])
     out, err = capsys.readouterr()
-    assert code == 2 and "linear_limit must be in (0, 1]" in err and out == ""
+    assert code == 2 and "--linear-limit must be in (0, 1]" in err and out == ""
 
 
 def test_campaign_flag_column_against_dense_reference(tmp_path):

@@ -9,14 +9,29 @@ the commands that need them.
 
 import argparse
 import json
+import re
 import sys
 import warnings
 
 from . import __version__, validation
 from .beam import Beam
-from .impact_model import DEFAULT_MAX_CONTACTS, DEFAULT_RECONTACT_ANGLE
+from .validation import (
+    DEFAULT_DAMPING,
+    DEFAULT_DIRECTION,
+    DEFAULT_IMPACT,
+    DEFAULT_LINEAR_LIMIT,
+    DEFAULT_MAX_CONTACTS,
+    DEFAULT_MODES,
+    DEFAULT_PARTICLE_VELOCITY,
+    DEFAULT_PEAK_RTOL,
+    DEFAULT_RECONTACT_ANGLE,
+    DEFAULT_TIME,
+    DEFAULT_WINDOW,
+)
 
 EXIT_USAGE = 2
+#: Most strikes timed per kernel row by ``bladestrike bench``.
+MAX_BENCH_STRIKES = 10**7
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,10 +48,12 @@ def _beam_flags(p):
     g.add_argument("--I", type=float, default=d.I, help="area moment of inertia [m^4] (> 0)")
     g.add_argument("--rho", type=float, default=d.rho, help="mass per length [kg/m] (> 0)")
     g.add_argument("--hub-radius", type=float, default=d.hub_radius, help="hub radius r [m]")
-    g.add_argument("--direction", default="chordwise", choices=validation.DIRECTIONS,
-                   help="bending direction (chordwise: in the plane of rotation)")
-    g.add_argument("--modes", type=int, default=7,
-                   help=f"number of modes, 1..{validation.MAX_MODES} (default 7, as the paper)")
+    g.add_argument("--direction", default=DEFAULT_DIRECTION, choices=validation.DIRECTIONS,
+                   help=f"bending direction (default {DEFAULT_DIRECTION}: in the plane of "
+                        f"rotation)")
+    g.add_argument("--modes", type=int, default=DEFAULT_MODES,
+                   help=f"number of modes, 1..{validation.MAX_MODES} (default {DEFAULT_MODES}, "
+                        f"as the paper)")
 
 
 def _beam(args):
@@ -64,33 +81,41 @@ def build_parser():
     p.add_argument("--mass", type=float, required=True, help="particle mass [kg] (> 0)")
     p.add_argument("--restitution", type=float, required=True,
                    help="coefficient of restitution e, in [0, 1]")
-    p.add_argument("--time", type=float, default=1.0, help="strike time t_I [s] (default 1)")
-    p.add_argument("--window", type=float, default=5.0,
-                   help="window after impact over which maxima are taken [s] (default 5)")
-    p.add_argument("--particle-velocity", type=float, default=0.0,
-                   help="particle velocity before impact along the bending direction [m/s] "
-                        "(default 0, as the paper)")
-    p.add_argument("--peak-rtol", type=float, default=1e-6,
-                   help="relative tolerance of the maxima, in [1e-12, 0.1] (default 1e-6)")
-    p.add_argument("--impact", default="restitution", choices=validation.IMPACT_MODELS,
-                   help="impact model: the paper's rigid impact, a contact spring and "
-                        "dashpot, or a soft-body force pulse (default restitution; the "
-                        "last two converge in modes)")
+    p.add_argument("--time", type=float, default=DEFAULT_TIME,
+                   help=f"strike time t_I [s] (default {DEFAULT_TIME:g})")
+    p.add_argument("--window", type=float, default=DEFAULT_WINDOW,
+                   help=f"window after impact over which maxima are taken [s] (default "
+                        f"{DEFAULT_WINDOW:g}; its peak search may screen at most "
+                        f"{validation.MAX_WINDOW_WORK:g} modes x grid intervals)")
+    p.add_argument("--particle-velocity", type=float, default=DEFAULT_PARTICLE_VELOCITY,
+                   help=f"particle velocity before impact along the bending direction [m/s] "
+                        f"(default {DEFAULT_PARTICLE_VELOCITY:g}, as the paper)")
+    low, high = validation.PEAK_RTOL_RANGE
+    p.add_argument("--peak-rtol", type=float, default=DEFAULT_PEAK_RTOL,
+                   help=f"relative tolerance of the maxima, in [{low:g}, {high:g}] (default "
+                        f"{DEFAULT_PEAK_RTOL:g})")
+    p.add_argument("--impact", default=DEFAULT_IMPACT, choices=validation.IMPACT_MODELS,
+                   help=f"impact model: the paper's rigid impact, a contact spring and "
+                        f"dashpot, or a soft-body force pulse (default {DEFAULT_IMPACT}; the "
+                        f"last two converge in modes)")
     p.add_argument("--contact-stiffness", type=float,
                    default=validation.DEFAULT_CONTACT_STIFFNESS,
-                   help="contact spring k_c [N/m] of --impact contact (> 0, default 1e5)")
+                   help=f"contact spring k_c [N/m] of --impact contact (> 0, default "
+                        f"{validation.DEFAULT_CONTACT_STIFFNESS:g})")
     p.add_argument("--pulse-shape", default=validation.DEFAULT_PULSE_SHAPE,
                    choices=validation.PULSE_SHAPES,
                    help=f"force pulse of --impact pulse (default {validation.DEFAULT_PULSE_SHAPE})")
     p.add_argument("--pulse-duration", type=float, default=None,
                    help="pulse duration [s] (> 0; default: the length of a substitute bird "
                         "of the given mass over the approach speed)")
-    p.add_argument("--linear-limit", type=float, default=validation.DEFAULT_LINEAR_LIMIT,
-                   help="warn when the max tip deflection exceeds this fraction of L, in "
-                        "(0, 1] (default 0.1)")
-    p.add_argument("--damping", type=float, nargs="+", default=[0.0], metavar="ZETA",
-                   help="modal damping ratio of every mode, or one per mode, in [0, 0.99] "
-                        "(default 0, as the paper)")
+    p.add_argument("--linear-limit", type=float, default=DEFAULT_LINEAR_LIMIT,
+                   help=f"warn when the max tip deflection exceeds this fraction of L, in "
+                        f"(0, 1] (default {DEFAULT_LINEAR_LIMIT:g})")
+    p.add_argument("--damping", type=float, nargs="+", default=[DEFAULT_DAMPING],
+                   metavar="ZETA",
+                   help=f"modal damping ratio of every mode, or one per mode, in [0, "
+                        f"{validation.MAX_DAMPING:g}] (default {DEFAULT_DAMPING:g}, as the "
+                        f"paper)")
     p.add_argument("--recontact", action="store_true",
                    help="follow the particle after the impact: re-contacts, and sticking "
                         "for small e (not with --impact pulse); JSON adds contacts and "
@@ -99,7 +124,8 @@ def build_parser():
                    help="hub rotation [rad] after the first impact for which the particle "
                         f"is followed, in (0, pi/2] (default {DEFAULT_RECONTACT_ANGLE:g})")
     p.add_argument("--max-contacts", type=int, default=None,
-                   help=f"most contacts followed (default {DEFAULT_MAX_CONTACTS})")
+                   help=f"most contacts followed, 1..{validation.MAX_CONTACTS} (default "
+                        f"{DEFAULT_MAX_CONTACTS})")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     _beam_flags(p)
     p.set_defaults(func=_cmd_strike)
@@ -191,8 +217,8 @@ def _cmd_strike(args):
     impact = ImpactModel(args.impact, contact_stiffness=args.contact_stiffness,
                          pulse_shape=args.pulse_shape, pulse_duration=args.pulse_duration)
     sol = rotating_solution(beam, args.modes, args.omega, args.direction)
-    if not args.recontact and (args.recontact_angle, args.max_contacts) != (None, None):
-        raise ValueError("--recontact-angle and --max-contacts need --recontact")
+    validation.recontact(args.recontact, impact.kind,
+                         (args.recontact_angle, args.max_contacts) != (None, None))
     angle = DEFAULT_RECONTACT_ANGLE if args.recontact_angle is None else args.recontact_angle
     most = DEFAULT_MAX_CONTACTS if args.max_contacts is None else args.max_contacts
     follow = Recontact(angle, most) if args.recontact else False
@@ -276,18 +302,17 @@ def _cmd_paper(args):
     flagged = sum(issubclass(w.category, LinearValidityWarning) for w in caught)
     if flagged:
         print(f"note: {flagged} strikes behind these figures deflect the tip by more than "
-              f"{100 * validation.DEFAULT_LINEAR_LIMIT:g} % of L, "
+              f"{100 * DEFAULT_LINEAR_LIMIT:g} % of L, "
               f"beyond the linear model's validity (the paper warns of this at omega = 10 rad/s)")
 
 
 def _cmd_bench(args):
     from .bench import BENCH_SCENE, format_tables, run_bench, write_bench
-    from .scene import load_scene, strike_count
+    from .scene import load_scene
 
     scene = load_scene(args.scene if args.scene is not None else BENCH_SCENE)
-    strikes = None if args.strikes is None else strike_count("--strikes", args.strikes)
-    if strikes is not None and strikes > 10**7:
-        raise ValueError(f"--strikes must be in [1, 10000000] for bench, got {strikes}")
+    strikes = None if args.strikes is None else validation.integer("strikes", args.strikes,
+                                                                     1, MAX_BENCH_STRIKES)
     verbose = sys.stderr.isatty()
     result = run_bench(scene, quick=args.quick, strikes=strikes,
                        progress=(lambda t: print(f"bench: {t} ...", file=sys.stderr))
@@ -311,15 +336,29 @@ def _cmd_compile(args):
         print(json.dumps(times))
 
 
+#: A parameter's name in a message: the message's first word (followed by a space), or
+#: any word with an underscore (a parameter, never prose); not a scene key
+#: (``[model].damping``) nor a part of a path (``my_runs/strikes.toml: ...``).
+_NAME = re.compile(r"(^[A-Za-z]\w*(?= )|(?<![\w.\[/-])[A-Za-z]\w*_\w*(?![\w\]./]))")
+
+
+def flag_names(parser, message):
+    """``message`` with the Python parameter names it starts with (or that hold an
+    underscore) written as the flags of ``parser`` that set them: ``worker_threads must
+    be ...`` becomes ``--worker-threads must be ...``. Names without a flag stay."""
+    flags = {a.dest: max(a.option_strings, key=len) for a in parser._actions
+             if a.option_strings and a.dest != "help"}
+    return _NAME.sub(lambda m: flags.get(m.group(1), m.group(1)), message)
+
+
 def main(argv=None):
     """Run the command line; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        if hasattr(args, "modes"):
-            validation.mode_count(args.modes)
         args.func(args)
     except ValueError as exc:
-        print(f"bladestrike: error: {exc}", file=sys.stderr)
+        sub = parser._subparsers._group_actions[0].choices[args.command]
+        print(f"bladestrike: error: {flag_names(sub, str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     return 0

@@ -25,12 +25,16 @@ from .kernels.sequence import sequence_batch
 from .modes import mode_shapes, mode_table
 from .outputs import COLUMNS, SEARCHES, STRIKE_COLUMNS, kernel_columns
 from .rotating import RotatingSolution
+from .validation import (  # the defaults, defined once there
+    DEFAULT_DAMPING,
+    DEFAULT_IMPACT,
+    DEFAULT_LINEAR_LIMIT,
+    DEFAULT_PARTICLE_VELOCITY,
+    DEFAULT_PEAK_RTOL,
+    DEFAULT_TIME,
+    DEFAULT_WINDOW,
+)
 
-#: Default peak-search relative tolerance (see :mod:`bladestrike.kernels.peak`).
-DEFAULT_PEAK_RTOL = 1e-6
-#: Default strike time t_I [s] and observation window [s] (DESIGN.md section 4).
-DEFAULT_TIME = 1.0
-DEFAULT_WINDOW = 5.0
 
 #: Peak searches that can be asked for.
 PEAKS = SEARCHES
@@ -62,10 +66,11 @@ def _column(name, value, count, check):
     return arr
 
 
-def strike_many(solution, location, mass, restitution, particle_velocity=0.0, *, time=0.0,
+def strike_many(solution, location, mass, restitution,
+                particle_velocity=DEFAULT_PARTICLE_VELOCITY, *, time=0.0,
                 window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-                state=None, modal=False, linear_limit=validation.DEFAULT_LINEAR_LIMIT,
-                impact="restitution", damping=0.0):
+                state=None, modal=False, linear_limit=DEFAULT_LINEAR_LIMIT,
+                impact=DEFAULT_IMPACT, damping=DEFAULT_DAMPING):
     """Impact and response of a batch of strikes on one rotating beam.
 
     Parameters
@@ -209,11 +214,14 @@ def _validate(solution, location, mass, restitution, particle_velocity, window, 
     strikes = np.empty((4, count))
     strikes[0] = _column("location", location, count,
                          lambda nm, v: validation.in_range(nm, v, 0.0, L, "m"))
-    strikes[1] = _column("mass", mass, count, lambda nm, v: validation.positive(nm, v, "kg"))
+    strikes[1] = _column("mass", mass, count, lambda nm, v: validation.mass(
+        nm, v, solution.beam, impact.max_mass_ratio))
     strikes[2] = _column("restitution", restitution, count, lambda nm, v: validation.in_range(
         nm, v, impact.min_restitution, 1.0))
-    strikes[3] = _column("particle_velocity", particle_velocity, count, validation.finite)
-    window = validation.positive("window", window, "s")
+    speed = validation.particle_velocity_bound(solution.beam)
+    strikes[3] = _column("particle_velocity", particle_velocity, count,
+                         lambda nm, v: validation.in_range(nm, v, -speed, speed, "m/s"))
+    window = validation.window(window, float(solution.frequencies[-1]), solution.n)
     peak_rtol = validation.peak_rtol(peak_rtol)
     linear_limit = validation.linear_limit(linear_limit)
     spec = solution_spectrum(solution, damping)
@@ -241,11 +249,12 @@ def _model(solution):
     return model
 
 
-def sequence_many(solution, starts, arrival, location, mass, restitution, particle_velocity=0.0,
+def sequence_many(solution, starts, arrival, location, mass, restitution,
+                  particle_velocity=DEFAULT_PARTICLE_VELOCITY,
                   *, time=0.0, window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
                   recontact=True, contact_times=0, final_state=False,
-                  linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution",
-                  damping=0.0):
+                  linear_limit=DEFAULT_LINEAR_LIMIT, impact=DEFAULT_IMPACT,
+                  damping=DEFAULT_DAMPING):
     """Impact sequences of many realizations on one rotating beam (:mod:`.sequence`).
 
     Parameters
@@ -290,9 +299,7 @@ def sequence_many(solution, starts, arrival, location, mass, restitution, partic
     """
     impact = ImpactModel.of(impact)
     follow = Recontact.of(recontact)
-    if follow is not None and impact.kind == "pulse":
-        raise ValueError("recontact must be off with impact = 'pulse': the soft body is "
-                         "consumed by its squash-up (use 'restitution' or 'contact')")
+    validation.recontact(follow is not None, impact.kind)
     strikes, window, peak_rtol, linear_limit, spec = _validate(
         solution, location, mass, restitution, particle_velocity, window, peak_rtol, peaks,
         linear_limit, impact, damping)
@@ -346,13 +353,13 @@ def output_coefficients(solution):
                                            solution.root_moment_coefficients]))
 
 
-def solution_spectrum(solution, damping=0.0):
+def solution_spectrum(solution, damping=DEFAULT_DAMPING):
     """Kernel modal spectrum (:func:`bladestrike.kernels.free.spectrum`) of a rotating
     solution; ``damping`` is validated (one ratio or one per mode, in [0, 0.99])."""
     return spectrum(solution.frequencies, validation.damping(damping, solution.n))
 
 
-def response_series(solution, modal, coef, tau, damping=0.0):
+def response_series(solution, modal, coef, tau, damping=DEFAULT_DAMPING):
     """Linear outputs of many free responses at given times (parallel over strikes).
 
     Parameters
@@ -376,6 +383,9 @@ def response_series(solution, modal, coef, tau, damping=0.0):
     tau = np.ascontiguousarray(tau, dtype=float)
     if tau.ndim != 1 or not np.all(np.isfinite(tau)) or np.any(tau < 0.0):
         raise ValueError("tau must be a 1-d array of finite times since impact >= 0 [s]")
+    if tau.size and tau.max() > 0.0:         # as far as a window may reach
+        validation.window(float(tau.max()), float(solution.frequencies[-1]), solution.n,
+                          "tau")
     modal = np.ascontiguousarray(modal, dtype=float)
     coef = np.ascontiguousarray(coef, dtype=float)
     out = np.empty((modal.shape[0], coef.shape[0], tau.size))
@@ -465,6 +475,9 @@ class StrikeResult:
         if t.ndim != 1 or not np.all(np.isfinite(t)):
             raise ValueError("t must be a finite scalar or 1-d array of times [s]")
         tau = t - self.time
+        if tau.max() > 0.0:                  # as far after the strike as a window may reach
+            validation.window(float(tau.max()), float(self.solution.frequencies[-1]),
+                              self.solution.n, "t - time")
         out = np.zeros((coef.shape[0], t.size))
         if self.sequence is not None:
             # A sequence's state at tau is the end state of the same sequence over the
@@ -511,8 +524,9 @@ class StrikeResult:
 
 
 def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=DEFAULT_WINDOW,
-           particle_velocity=0.0, state=None, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-           linear_limit=validation.DEFAULT_LINEAR_LIMIT, impact="restitution", damping=0.0,
+           particle_velocity=DEFAULT_PARTICLE_VELOCITY, state=None,
+           peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS, linear_limit=DEFAULT_LINEAR_LIMIT,
+           impact=DEFAULT_IMPACT, damping=DEFAULT_DAMPING,
            recontact=False):
     """One strike on a rotating beam: impulse, energy, maxima and the free response.
 
@@ -542,11 +556,11 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
                                 damping, follow)
     if state is not None:
         state = np.asarray(state, dtype=float)[None]
+    zeta = validation.damping(damping, solution.n)
     r = strike_many(solution, location, mass, restitution, particle_velocity, time=time,
                     window=window, peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True,
-                    linear_limit=linear_limit, impact=impact, damping=damping)
+                    linear_limit=linear_limit, impact=impact, damping=zeta)
     impact = ImpactModel.of(impact)
-    zeta = validation.damping(damping, solution.n)
     exceeded = _warn_validity(r, solution, linear_limit)
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
@@ -580,8 +594,9 @@ def _warn_validity(r, solution, linear_limit):
 def _strike_sequence(solution, location, mass, restitution, time, window, particle_velocity,
                      peak_rtol, peaks, linear_limit, impact, damping, follow):
     # strike() with re-contacts: one realization of the sequence kernel.
+    zeta = validation.damping(damping, solution.n)
     rerun = {"particle_velocity": particle_velocity, "recontact": follow, "impact": impact,
-             "damping": damping}
+             "damping": zeta}
     r = sequence_many(solution, [0, 1], 0.0, location, mass, restitution, time=time,
                       window=window, peak_rtol=peak_rtol, peaks=peaks, contact_times=follow.max_contacts,
                       linear_limit=linear_limit, **rerun)
@@ -594,7 +609,7 @@ def _strike_sequence(solution, location, mass, restitution, time, window, partic
         **_scalars(r),
         eta0=nan, etadot0=nan.copy(), linear_limit=float(linear_limit),
         linear_validity_exceeded=exceeded, impact=ImpactModel.of(impact),
-        damping=validation.damping(damping, solution.n), contacts=int(r["contacts"][0]),
+        damping=zeta, contacts=int(r["contacts"][0]),
         contact_times=tuple(float(time + x) for x in times[np.isfinite(times)]),
         recontact_truncated=bool(r["recontact_truncated"][0]), sequence=rerun)
 
