@@ -44,7 +44,7 @@ from .impact_model import ImpactModel
 from .modes import mode_shapes
 from .rotating import rotating_solution
 from .shipped import shipped_scene
-from .validation import CONTACT_MIN_RESTITUTION
+from .validation import CONTACT_MIN_RESTITUTION, DEFAULT_PEAK_RTOL
 from .strike import strike_many
 
 #: The standard benchmark scene, shipped with the package (campaigns/bench.toml in a checkout).
@@ -364,7 +364,7 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
                                                               ", then compiled afresh"))
     startup = {"warm_seconds": first_strike_seconds(cold=False),
                "cold_seconds": None if quick else first_strike_seconds(cold=True)}
-    setup.kernel(1e-6, m=10)
+    setup.kernel(DEFAULT_PEAK_RTOL, m=10)
     say("reference maxima (numpy, oversampled + Newton)")
     modal, refs = _references(setup)
     say("peak-search tolerance")
@@ -388,7 +388,7 @@ def _references(setup):
     # The modal initial conditions of the reference strikes and their reference maxima
     # (value, time) of the tip deflection and the root moment.
     sol = setup.solution
-    modal = setup.kernel(1e-6, m=setup.size["reference"])["modal"]
+    modal = setup.kernel(DEFAULT_PEAK_RTOL, m=setup.size["reference"])["modal"]
     w = sol.frequencies
     refs = {name: reference_peaks(modal[:, 0] * coef, modal[:, 1] * coef / w, w,
                                   setup.scene.window)
