@@ -5,6 +5,7 @@
 time history and beam shapes of its free response.
 """
 
+import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from . import validation
+from . import location_table, validation
 from .impact_model import ImpactModel, Recontact
 from .kernels import layouts
 from .kernels.batch import STRIKES_PER_BLOCK, finish_strikes, setup_strikes
@@ -56,6 +57,8 @@ _RANGES_PER_THREAD = 8
 #: Modal values per call of the batch kernels: their per-strike buffers (p, the states
 #: before and after impact: 5 n floats a strike) stay below 5 n 2^20 floats (40 MiB).
 _MODAL_VALUES_PER_CALL = 1 << 20
+#: Per Python thread, the work arrays of its last strike batch (_batch_buffers).
+_kept = threading.local()
 
 
 class LinearValidityWarning(UserWarning):
@@ -176,11 +179,15 @@ def strike_many(solution, location, mass, restitution,
     out = np.empty((layouts.OUT_STRIKE_ROWS, count))
     modal_arr = np.empty((count if modal or spanwise else 0, 2, n))
     per_call = max(1, _MODAL_VALUES_PER_CALL // n)
+    # The location table's rule depends on the batch alone (location_table module).
+    tabled = (impact.kind == "restitution" and state is None and bool(np.any(want))
+              and count >= location_table.MIN_STRIKES)
+    buffers = _batch_buffers(min(count, per_call), n)
     for lo in range(0, count, per_call):
         hi = min(count, lo + per_call)
         _strike_batch(solution, impact, spec, np.ascontiguousarray(strikes[:, lo:hi]),
                       state_arr[lo:hi], peak_rtol, window, want, out[:, lo:hi],
-                      modal_arr[lo:hi])
+                      modal_arr[lo:hi], tabled, buffers)
     result = _columns(out, time, peaks, linear_limit * L)
     for kind in spanwise:
         result.update(_spanwise(solution, kind, modal_arr, result["contact_duration"], spec,
@@ -222,29 +229,45 @@ def on_threads(count, kernel, *args):
             done.result()
 
 
-def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, out, modal):
+def _batch_buffers(m, n):
+    # The work arrays of _strike_batch for batches of up to m strikes of n modes: p,
+    # inverse_mass, ydot, before, after. Writing to fresh memory costs a quarter of a
+    # strike's time, so each Python thread keeps the last set it used for its next call.
+    kept = getattr(_kept, "buffers", None)
+    if kept is None or kept[0].shape[0] < m or kept[0].shape[1] != n:
+        kept = (np.empty((m, n)), np.empty(m), np.empty(m), np.empty((m, 2, n)),
+                np.empty((m, 2, n)))
+        _kept.buffers = kept
+    return kept
+
+
+def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, out, modal,
+                  tabled, buffers):
     # The three stages of kernels.batch on strikes (STRIKE_ROWS, m); out and modal are
-    # written (views are copied back).
+    # written (``out`` through a copy when it is not contiguous; ``modal``, a slice of
+    # the strikes, always is). ``tabled``: the maxima come from a location table
+    # where it certifies them; ``buffers``: from _batch_buffers.
     m = strikes.shape[1]
     n = solution.n
     coef = output_coefficients(solution)
-    p = np.empty((m, n))
-    inverse_mass = np.empty(m)
-    ydot = np.empty(m)
-    before = np.empty((m, 2, n))
-    after = np.empty((m, 2, n))
-    rows = np.empty((out.shape[0], m))
+    p, inverse_mass, ydot, before, after = (b[:m] for b in buffers)
+    rows = out if out.flags.c_contiguous else np.empty(out.shape)
     phase_max = np.empty((0 if impact.kind == "restitution" else m, 2, 2))
-    modal_rows = np.empty((modal.shape[0], 2, n))
     on_threads(m, setup_strikes, _model(solution), np.ascontiguousarray(solution.vectors),
                 np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
                 np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
     on_threads(m, _IMPACT_STAGES[impact.kind], impact.stage_array(), spec, coef, window,
                 strikes, p, inverse_mass, ydot, before, after, phase_max, rows)
+    tables = peak_tables(spec, window)
+    rest = location_table.no_table(n)
+    if tabled:
+        rest = location_table.location_table(
+            solution, spec, coef, window, rtol, want,
+            strikes[layouts.STRIKE_LOCATION] / solution.beam.length, tables, on_threads)
     on_threads(m, finish_strikes, spec, coef, window, rtol, want, after, phase_max, rows,
-                modal_rows, peak_tables(spec, window))
-    out[:] = rows
-    modal[:] = modal_rows
+                modal, tables, rest)
+    if rows is not out:
+        out[:] = rows
 
 
 def validate_strikes(solution, location, mass, restitution, particle_velocity, window, peak_rtol,

@@ -33,23 +33,14 @@ from .free import advance, vibration_energy
 from .layouts import (MODEL_HUB_RADIUS, MODEL_LENGTH, MODEL_OMEGA, MODEL_RIGID,
                       OUT_BEAM_VELOCITY, OUT_CONTACT_DURATION, OUT_ENERGY, OUT_IMPULSE,
                       OUT_PARTICLE_VELOCITY, OUT_PEAKS, STRIKE_LOCATION, STRIKE_VELOCITY)
-from .modes import eval_phi_at
+from .modes import modal_point, transpose_times
 from .peak import table_buffers, window_peak, workspace
+from .rest import rest_peak
 
 #: Fewest strikes of a range run on one thread (its work buffers are allocated once per
 #: range: allocation inside the strike loop would make the threads contend for the
 #: allocator).
 STRIKES_PER_BLOCK = 64
-
-
-@kernel
-def transpose_times(matrix, vector, out):
-    """out = matrix^T @ vector with explicit loops (no BLAS call, no allocation)."""
-    for k in range(matrix.shape[1]):
-        acc = 0.0
-        for j in range(matrix.shape[0]):
-            acc += matrix[j, k] * vector[j]
-        out[k] = acc
 
 
 @kernel
@@ -131,8 +122,7 @@ def setup_strikes(lo, hi, model, vectors, mass_matrix, table, strikes, state, p,
     mq = np.empty(n)
     for i in range(lo, hi):
         location = strikes[STRIKE_LOCATION, i]
-        eval_phi_at(table, location / length, phi)
-        transpose_times(vectors, phi, p[i])
+        modal_point(table, vectors, location / length, phi, p[i])
         g = 0.0
         for k in range(n):
             g += p[i, k] * p[i, k]
@@ -156,7 +146,7 @@ def setup_strikes(lo, hi, model, vectors, mass_matrix, table, strikes, state, p,
 
 @kernel
 def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, out, modal,
-                   tables):
+                   tables, rest):
     """Stage 3 of a strike batch for strikes lo .. hi - 1: energy, modal initial conditions
     and window maxima.
 
@@ -184,7 +174,14 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
         Written when K = N: the free response's (eta, eta') referred to the impact instant.
     tables : tuple
         The window's peak tables (:func:`bladestrike.kernels.peak.peak_tables`).
+    rest : tuple
+        (xi (N,), beta (2, K + 1, n), peaks (2, K + 1, NODE_COLUMNS)): the strikes'
+        locations a / L and the location tables of :mod:`bladestrike.kernels.rest`, filled
+        at the nodes of every strike's interval (K = 0: none). A strike that leaves the beam
+        at rest before an instantaneous impact takes its maximum from them when they
+        certify it, and the full search otherwise.
     """
+    xi, rest_beta, rest_peaks = rest
     n = spec.shape[1]
     work = workspace(n, tables[0])
     own = table_buffers(n)
@@ -200,12 +197,24 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
             for k in range(n):
                 modal[i, 0, k] = eta0[k]
                 modal[i, 1, k] = etadot0[k]
+        at_rest = rest_beta.shape[1] > 0 and t_end == 0.0
+        for k in range(n):
+            at_rest = at_rest and after[i, 0, k] == 0.0
         for w in range(2):
             row = OUT_PEAKS + 2 * w
             if not want[w]:
                 out[row, i] = np.nan
                 out[row + 1, i] = np.nan
                 continue
+            if at_rest:
+                for k in range(n):
+                    b[k] = coef[w, k] * after[i, 1, k] / spec[2, k]
+                found, peak, tau = rest_peak(spec, b, xi[i], duration, rtol, rest_beta[w],
+                                             rest_peaks[w], work[0])
+                if found:
+                    out[row, i] = peak
+                    out[row + 1, i] = tau
+                    continue
             peak, tau = window_peak(spec, coef[w], after[i, 0], after[i, 1], t_end, duration,
                                     rtol, tables, work, a, b, back, own)
             if phase_max.shape[0] > 0 and phase_max[i, w, 0] > peak:

@@ -54,3 +54,21 @@ def eval_phi_at(table, xi, out):
     for i in range(table.shape[1]):
         odd, _, decay, c, s = _mode_terms(table, i, xi)
         out[i] = odd + (decay - c) + table[1, i] * s
+
+
+@kernel
+def transpose_times(matrix, vector, out):
+    """out = matrix^T @ vector with explicit loops (no BLAS call, no allocation)."""
+    for k in range(matrix.shape[1]):
+        acc = 0.0
+        for j in range(matrix.shape[0]):
+            acc += matrix[j, k] * vector[j]
+        out[k] = acc
+
+
+@kernel
+def modal_point(table, vectors, xi, phi, out):
+    """The point's modal vector p = V^T phi(xi) into ``out`` (n,) (``phi`` (n,): written
+    with the eigenfunction values phi(xi)); V: M-orthonormal modes (n, n) in columns."""
+    eval_phi_at(table, xi, phi)
+    transpose_times(vectors, phi, out)

@@ -67,7 +67,7 @@ import math
 import numpy as np
 
 from .._jit import inline_kernel, kernel
-from .batch import approach_speed, clear_maxima, copy_state, transpose_times
+from .batch import approach_speed, clear_maxima, copy_state
 from .contact import contact_damping, contact_impact, sticking_phase
 from .free import advance, amplitudes, dot, vibration_energy
 from .layouts import (CODE_CONTACT, CODE_PULSE, CODE_RESTITUTION, CONTACT_SIZE,
@@ -83,7 +83,7 @@ from .layouts import (CODE_CONTACT, CODE_PULSE, CODE_RESTITUTION, CONTACT_SIZE,
                       PER_IMPULSE, PER_PARTICLE_VELOCITY, PULSE_SIZE, SERIES_GAP,
                       SERIES_OPENING, SERIES_RATES, SERIES_RESUME, SERIES_ROWS, STRIKE_ARRIVAL,
                       STRIKE_LOCATION, STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY)
-from .modes import eval_phi_at
+from .modes import modal_point
 from .peak import segment_peak, table_buffers, window_peak, workspace
 from .pulse import pulse_impact
 from .restitution import restitution_impact, restitution_impulse
@@ -332,8 +332,7 @@ def _arrive(model, follow, vectors, table, strikes, i, q, t, p, particles, modal
     velocity = strikes[STRIKE_VELOCITY, i]
     phi = modal[MODAL_PHI]
     point = p[q]
-    eval_phi_at(table, location / model[MODEL_LENGTH], phi)
-    transpose_times(vectors, phi, point)
+    modal_point(table, vectors, location / model[MODEL_LENGTH], phi, point)
     particles[PARTICLE_INVERSE_MASS, q] = 0.0
     for k in range(vectors.shape[0]):
         particles[PARTICLE_INVERSE_MASS, q] += point[k] * point[k]
