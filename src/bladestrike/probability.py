@@ -44,7 +44,6 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy import stats
 
 from . import validation
 from .outputs import OUTPUT_COLUMNS
@@ -94,7 +93,9 @@ class _Model:
 
     def __call__(self, z, level=0, run=0):
         # ``level`` and ``run`` label the points in the record (module docstring).
-        u = stats.norm.cdf(z)
+        from scipy.special import ndtr   # here: see summary.rqmc_interval
+
+        u = ndtr(z)
         inputs = {}
         for name in PARAMETERS:
             dist = self.scene.distributions[name]

@@ -20,8 +20,6 @@ interval (NaN).
 import math
 
 import numpy as np
-from scipy.special import ndtri
-from scipy.stats import t as student_t
 
 from .campaign import (campaign_exposure, campaign_sampler, is_complete, is_sequence,
                        read_campaign)
@@ -39,6 +37,8 @@ def wilson_bounds(k, n, confidence_level=0.95):
     """
     k = np.asarray(k, dtype=float)
     n = np.asarray(n, dtype=float)
+    from scipy.special import ndtri   # here: see rqmc_interval
+
     z = ndtri(0.5 + 0.5 * confidence_level)
     p = k / n
     denom = 2 * (n + z**2)
@@ -63,6 +63,11 @@ def rqmc_interval(estimates, confidence_level=0.95):
         return (float(x[0]) if x.size else math.nan), math.nan, (math.nan, math.nan)
     mean = float(x.mean())
     se = float(x.std(ddof=1)) / math.sqrt(x.size)
+    # scipy.stats (and scipy.special) are imported where they are used: at the top they
+    # cost 1-3 s of start-up that every command would pay (the command line imports this
+    # module to build its parser).
+    from scipy.stats import t as student_t
+
     half = float(student_t.ppf(0.5 + confidence_level / 2.0, x.size - 1)) * se
     return mean, se, (mean - half, mean + half)
 

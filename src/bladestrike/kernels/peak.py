@@ -178,7 +178,9 @@ _NODE_B = 5
 _WORK_A = 6        # amplitudes at the point being evaluated
 _WORK_B = 7
 _REMAINDER = 8     # per refinement level L: the bound's remainder for width h / 2^L
-FLOAT_ROWS = 9
+_STEP_A = 9        # a step's rotations exp(s_k step) (real, imaginary parts)
+_STEP_B = 10
+FLOAT_ROWS = 11
 
 
 @inline_kernel
@@ -362,7 +364,7 @@ def workspace(n, head):
     """Buffers of one peak search over windows of the tables whose ``head`` is given,
     reused from strike to strike: (floats, stack, samples, candidates)."""
     g = int(head[1, 2])
-    floats = np.empty((FLOAT_ROWS, max(n + 1, MAX_LEVEL + 2)))   # rows _RADIUS .. _REMAINDER
+    floats = np.empty((FLOAT_ROWS, max(n + 1, MAX_LEVEL + 2)))   # rows _RADIUS .. _STEP_B
     # offset, level, bound, ends, amplitudes of a refinement piece
     stack = np.empty(((1 << MAX_SEED) + 2 * MAX_LEVEL + 4, 7 + 2 * n))
     samples = np.empty((2, 3, g + 1), dtype=np.float32)   # fine, coarse: y, y', bound
@@ -424,6 +426,44 @@ def _hermite_max(y0, y1, m0, m1, h):
     return best, where
 
 
+@inline_kernel
+def _advance(spec, floats, step, fastest):
+    # The amplitudes in the work rows of ``floats`` moved on by ``step`` [s]: a step with
+    # Omega_k |step| <= TAYLOR_PHASE (``fastest`` = Omega_n) rotates by a Taylor series of
+    # exp, of the order its phase needs (truncation below 3e-21), evaluated by Horner's
+    # rule for every mode at once (the loop over the modes inside vectorises, where one
+    # mode's chain of dependent products would wait on each); a larger step takes sin and
+    # cos of its phases.
+    n = spec.shape[1]
+    phase = fastest * abs(step)
+    if phase <= TAYLOR_PHASE:
+        order = _TAYLOR_ORDERS[-1]
+        for o in range(len(_TAYLOR_PHASES) - 1, -1, -1):
+            if phase <= _TAYLOR_PHASES[o]:
+                order = _TAYLOR_ORDERS[o]
+        top = _INVERSE_FACTORIAL[order]
+        for k in range(n):
+            floats[_STEP_A, k] = top
+            floats[_STEP_B, k] = 0.0
+        for c in range(order - 1, -1, -1):   # Horner: e = 1 / c! + e x
+            f = _INVERSE_FACTORIAL[c]
+            for k in range(n):
+                xr = -spec[1, k] * step
+                xi = spec[2, k] * step
+                er = floats[_STEP_A, k]
+                ei = floats[_STEP_B, k]
+                floats[_STEP_A, k] = f + er * xr - ei * xi
+                floats[_STEP_B, k] = er * xi + ei * xr
+        for k in range(n):
+            floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(
+                floats[_WORK_A, k], floats[_WORK_B, k], floats[_STEP_A, k], floats[_STEP_B, k])
+    else:
+        for k in range(n):
+            er, ei = exp_phase(spec[1, k], spec[2, k], step)
+            floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(
+                floats[_WORK_A, k], floats[_WORK_B, k], er, ei)
+
+
 @kernel
 def _polish(spec, floats, t, lo, hi, fastest):
     # Newton on y' = 0 from the offset t of a point whose amplitudes there are in the work
@@ -431,34 +471,12 @@ def _polish(spec, floats, t, lo, hi, fastest):
     # as the amplitudes at the last accepted point. Returns (y, y', y'') there, its offset
     # and the number of evaluations. Quadratic convergence: it stops where the next step
     # would change the value by at most about 4 eps |y| (the point is then within
-    # sqrt(4 eps |y / y''|) of the critical point). A step with Omega_k |step| <=
-    # TAYLOR_PHASE rotates by a Taylor series of exp, of the order its phase needs
-    # (truncation below 3e-21); a larger one takes sin and cos of the step's phases.
-    n = spec.shape[1]
+    # sqrt(4 eps |y / y''|) of the critical point); steps rotate by _advance.
     step = 0.0
     evaluations = 0
     for i in range(NEWTON_STEPS + 1):
         if i > 0:
-            phase = fastest * abs(step)
-            if phase <= TAYLOR_PHASE:
-                order = _TAYLOR_ORDERS[-1]
-                for o in range(len(_TAYLOR_PHASES) - 1, -1, -1):
-                    if phase <= _TAYLOR_PHASES[o]:
-                        order = _TAYLOR_ORDERS[o]
-                for k in range(n):
-                    xr = -spec[1, k] * step
-                    xi = spec[2, k] * step
-                    er = _INVERSE_FACTORIAL[order]
-                    ei = 0.0
-                    for c in range(order - 1, -1, -1):   # Horner: e = 1 / c! + e x
-                        er, ei = _INVERSE_FACTORIAL[c] + er * xr - ei * xi, er * xi + ei * xr
-                    floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(
-                        floats[_WORK_A, k], floats[_WORK_B, k], er, ei)
-            else:
-                for k in range(n):
-                    er, ei = exp_phase(spec[1, k], spec[2, k], step)
-                    floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(
-                        floats[_WORK_A, k], floats[_WORK_B, k], er, ei)
+            _advance(spec, floats, step, fastest)
             t += step
         y, yp, ypp = _derivatives(spec, floats, _WORK_A)
         evaluations += 1

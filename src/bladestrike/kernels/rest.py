@@ -21,9 +21,9 @@ b is, the bound below holds):
 
     F(b) <= |lambda| F(v) + F(r) <= |lambda| ((1 - t) U_j + t U_(j+1)) + sum_k |r_k| = B.
 
-Newton's method on y' = 0 from tau_j and from tau_(j+1) (from the nearer of them when they
-are one peak; the table holds the phasors exp(s_k tau_j), so that no sine or cosine is
-taken) gives values M that |y| takes. When B <= M (1 + rtol) + noise (noise of
+Newton's method on y' = 0 from tau_j and from tau_(j+1) (from their interpolation when they
+are one peak, where it usually has converged already; the table holds the phasors
+exp(s_k tau_j), so that no sine or cosine is taken) gives values M that |y| takes. When B <= M (1 + rtol) + noise (noise of
 :mod:`.peak`, less the rounding of B itself), M is certified exactly as the full search
 certifies its maximum: :func:`rest_peak` returns it; otherwise the caller runs the full
 search. The remainder r is of order h^2 beta'' (h = 1 / K), so the bound is tight where
@@ -32,15 +32,13 @@ to another (F has a kink there) and near the root, where F vanishes like a^2 whi
 not: those strikes take the full search.
 """
 
-import math
-
 import numpy as np
 
 from .._jit import kernel
 from .free import exp_phase
 from .modes import modal_point
-from .peak import (_EPS, _WORK_A, _WORK_B, ROUNDOFF_FACTOR, _peak_search, _polish, _rotate,
-                   workspace)
+from .peak import (_EPS, _WORK_A, _WORK_B, ROUNDOFF_FACTOR, _advance, _derivatives,
+                   _peak_search, _polish, _rotate, workspace)
 
 #: Node columns of the table's peaks: the upper bound U_j, the time tau_j [s], then the
 #: phasors exp(s_k tau_j) of its modes (real parts from NODE_PHASOR, imaginary parts n
@@ -88,6 +86,7 @@ def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rt
     n = spec.shape[1]
     intervals = beta.shape[1] - 1
     work = workspace(n, tables[0])
+    floats = work[0]
     phi = np.empty(n)
     p = np.empty(n)
     zero = np.zeros(n)
@@ -104,6 +103,15 @@ def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rt
             peak, tau, _ = _peak_search(zero, beta[w, j], spec, duration, node_rtol, tables,
                                         work)
             peaks[w, j, NODE_BOUND] = peak * (1.0 + node_rtol) + ROUNDOFF_FACTOR * n * _EPS * total
+            # One more Newton step puts an interior peak's time within round-off of the
+            # critical point (the search stops within sqrt(4 eps |y / y''|) of it), so
+            # that the times of two nodes interpolate the peak's time between them.
+            for k in range(n):
+                c, sn = exp_phase(spec[1, k], spec[2, k], tau)
+                floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(0.0, beta[w, j, k], c, sn)
+            _, yp, ypp = _derivatives(spec, floats, _WORK_A)
+            if ypp != 0.0 and 0.0 < tau - yp / ypp < duration:
+                tau -= yp / ypp
             peaks[w, j, NODE_TIME] = tau
             for k in range(n):
                 c, sn = exp_phase(spec[1, k], spec[2, k], tau)
@@ -112,16 +120,19 @@ def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rt
 
 
 @kernel
-def _polished(spec, b, node, duration, floats):
-    # |y| and its time after Newton on y' = 0 from a node's time, for y = sum_k b_k g_k;
-    # ``node``: that node's row of the table's peaks.
+def _polished(spec, b, node, shift, duration, floats):
+    # |y| and its time after Newton on y' = 0 from ``shift`` [s] after a node's time, for
+    # y = sum_k b_k g_k; ``node``: that node's row of the table's peaks. The node's
+    # phasors, moved on by the shift without a sine or cosine where it is short, give the
+    # amplitudes at the start.
     n = spec.shape[1]
-    tau = node[NODE_TIME]
+    start = node[NODE_TIME] + shift
     for k in range(n):
         floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(
             0.0, b[k], node[NODE_PHASOR + k], node[NODE_PHASOR + n + k])
-    y, _, _, t, _ = _polish(spec, floats, 0.0, -tau, duration - tau, spec[0, n - 1])
-    return abs(y), tau + t
+    _advance(spec, floats, shift, spec[0, n - 1])
+    y, _, _, t, _ = _polish(spec, floats, 0.0, -start, duration - start, spec[0, n - 1])
+    return abs(y), start + t
 
 
 @kernel
@@ -185,13 +196,17 @@ def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
     t0 = peaks[j, NODE_TIME]
     t1 = peaks[j + 1, NODE_TIME]
     if abs(t1 - t0) * spec[0, n - 1] <= 0.5:
-        # One peak: Newton from the nearer node.
-        best, when = _polished(spec, b, peaks[j + int(t > 0.5)], duration, floats)
+        # One peak: Newton from the times' interpolation (usually within round-off of the
+        # strike's peak already), reached from the nearer node.
+        near = j + int(t > 0.5)
+        start = (1.0 - t) * t0 + t * t1
+        best, when = _polished(spec, b, peaks[near], start - peaks[near, NODE_TIME],
+                               duration, floats)
     else:
         # Two peaks: the strike's maximum is the larger of them, most likely, even where
         # the smaller one would be certified.
-        best, when = _polished(spec, b, peaks[j], duration, floats)
-        other, at = _polished(spec, b, peaks[j + 1], duration, floats)
+        best, when = _polished(spec, b, peaks[j], 0.0, duration, floats)
+        other, at = _polished(spec, b, peaks[j + 1], 0.0, duration, floats)
         if other > best:
             best = other
             when = at
