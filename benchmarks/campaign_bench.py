@@ -5,8 +5,10 @@ Prints, measured in this one run on this machine:
 * end to end: ``bladestrike run campaigns/bench.toml --strikes N`` as a user runs it
   (a new process, kernels loaded from the warm numba cache), strikes/s;
 * the same strikes by the engine's kernel in this process (impact + certified peak
-  search, no I/O), by a plain numpy implementation (impact in numpy; tip deflection on a
-  dense grid of 12 samples per period of the fastest mode, parabolic refinement of the best
+  search, no I/O; its first call, which fills the location table of
+  :mod:`bladestrike.location_table` as a campaign's first chunk does, and its second),
+  by a plain numpy implementation (impact in numpy; tip deflection on a dense grid of 12
+  samples per period of the fastest mode, parabolic refinement of the best
   sample) and by scipy solve_ivp (DOP853, rtol 1e-9, on the same n-mode equations, maxima
   from its dense output), each with its strikes/s and its maximum relative error in
   max_tip_deflection against the reference of :func:`bladestrike.bench.reference_peaks`
@@ -61,10 +63,16 @@ def main():
     p = draw(scene.distributions, scene.seed, 0, args.numpy)
     sol = rotating_solution(scene.beam, scene.modes, p["omega"][0], scene.direction)
     strike_many(sol, p["location"][:10], p["mass"][:10], p["restitution"][:10], peaks=("tip",))
-    t0 = time.perf_counter()
-    ours = strike_many(sol, p["location"], p["mass"], p["restitution"], window=scene.window,
-                       peak_rtol=scene.peak_rtol, peaks=("tip",))["max_tip_deflection"]
-    t_ours = time.perf_counter() - t0
+    # Twice: the first call also fills the location table (bladestrike.location_table), as
+    # a campaign's first chunk does; the second is the rate of every later chunk.
+    t_first = 0.0
+    for _ in range(2):
+        t0 = time.perf_counter()
+        ours = strike_many(sol, p["location"], p["mass"], p["restitution"],
+                           window=scene.window, peak_rtol=scene.peak_rtol,
+                           peaks=("tip",))["max_tip_deflection"]
+        t_ours = time.perf_counter() - t0
+        t_first = t_first or t_ours
     t0 = time.perf_counter()
     (base,) = numpy_baseline(sol, p["location"], p["mass"], p["restitution"], scene.window, 12,
                              outputs=("tip",))
@@ -85,7 +93,9 @@ def main():
 
     m = args.reference
     rows = [("bladestrike run (end to end, Parquet)", e2e, None),
-            ("kernel in process (impact + certified peak)", args.numpy / t_ours, err(ours, m)),
+            ("kernel in process (impact + certified peak), location table filled",
+             args.numpy / t_ours, err(ours, m)),
+            ("the same, first call (fills the location table)", args.numpy / t_first, None),
             ("plain numpy, 12 samples/period + parabola", args.numpy / t_np, err(base, m)),
             ("scipy solve_ivp DOP853 rtol 1e-9, dense output", args.ivp / t_ivp,
              err(ivp, min(m, args.ivp)))]

@@ -10,8 +10,14 @@ each stage's share of their sum:
   :func:`bladestrike.kernels.restitution.restitution_strikes`;
 * finish without peaks: :func:`bladestrike.kernels.batch.finish_strikes` asked for no
   maximum (the vibration energy and the free response's initial conditions);
-* the certified peak search of the tip deflection: ``finish_strikes`` asked for the tip
-  maximum, less the row before. Its stages can only be timed by replay: :func:`_replay`
+* the tip maximum: ``finish_strikes`` asked for the tip maximum with the location table
+  (:mod:`bladestrike.location_table`, filled before the timing: a campaign fills it once,
+  in its first chunk; its fill time is printed apart), less the row before; the strikes
+  whose bound the table cannot certify take the full search inside it (their share is
+  printed);
+* the full certified peak search, for comparison (batches below the table's size, and
+  the table's fallbacks): ``finish_strikes`` asked for the tip maximum without the table,
+  less the same without peaks. Its stages can only be timed by replay: :func:`_replay`
   runs the kernel's own helpers (:mod:`bladestrike.kernels.peak`) over the same strikes up
   to a stage, starting every strike from its final maximum (the least work the search can
   do), and each stage is the difference of two replays: the low-mode screen (radii, the
@@ -35,7 +41,7 @@ chunks); and the Parquet codecs (none, snappy, lz4, zstd at levels 1, 3, 9) on o
 write time, file size, both as ratios to snappy (the campaign's codec), and whether the
 rows read back identical.
 
-    python benchmarks/profile_bench.py [--strikes 20000] [--repeats 7] [--codec-repeats 5]
+    python benchmarks/profile_bench.py [--strikes 32768] [--repeats 7] [--codec-repeats 5]
         [--overlap-chunks 4] [--repeats-overlap 3]
 """
 
@@ -49,7 +55,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from bladestrike import rotating_solution, strike_many
+from bladestrike import location_table, rotating_solution, strike_many
 from bladestrike.bench import machine
 from bladestrike.campaign import run_campaign
 from bladestrike.campaign.parquet import arrow_column, arrow_schema, chunk_table, write_chunk
@@ -62,9 +68,20 @@ from bladestrike.kernels.restitution import restitution_strikes
 from bladestrike.modes import mode_table
 from bladestrike.sampling import draw
 from bladestrike.scene import load_scene
-from bladestrike.strike import _model, output_coefficients, solution_spectrum
+from bladestrike.kernels.peak import workspace
+from bladestrike.kernels.rest import rest_peak
+from bladestrike.strike import _model, on_threads, output_coefficients, solution_spectrum
 
 SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "bench.toml"
+
+
+@numba.njit(cache=False)
+def _certified(spec, b, xi, duration, rtol, beta, peaks, floats):
+    # Whether the location table certifies each strike's maximum (kernels.rest.rest_peak).
+    out = np.empty(b.shape[0], dtype=np.bool_)
+    for i in range(b.shape[0]):
+        out[i] = rest_peak(spec, b[i], xi[i], duration, rtol, beta, peaks, floats)[0]
+    return out
 
 
 def round_robin(stages, repeats):
@@ -308,7 +325,7 @@ def overlap(scene, chunks, repeats):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--strikes", type=int, default=20000)
+    ap.add_argument("--strikes", type=int, default=2 * location_table.MIN_STRIKES)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--codec-repeats", type=int, default=5)
     ap.add_argument("--overlap-chunks", type=int, default=4)
@@ -350,20 +367,29 @@ def main():
                             buf["g"], buf["ydot"], buf["before"], buf["after"],
                             np.empty((0, 2, 2)), rows)
 
-    def finish(want):
+    def finish(want, rest=location_table.no_table(n)):
         finish_strikes(0, count, spec, coef, scene.window, rtol, np.array(want),
-                       buf["after"], np.empty((0, 2, 2)), rows, np.empty((0, 2, n)), tables)
+                       buf["after"], np.empty((0, 2, 2)), rows, np.empty((0, 2, n)), tables,
+                       rest)
 
     setup()
     impact()
+    xi = strikes[layouts.STRIKE_LOCATION] / sol.beam.length
+    t0 = time.perf_counter()
+    rest = location_table.location_table(sol, spec, coef, scene.window, rtol,
+                                         np.array([True, False]), xi, tables, on_threads)
+    fill = time.perf_counter() - t0
     finish([True, False])
     final = rows[layouts.OUT_MAX_TIP].copy()
     # The tip's amplitudes: a beam at rest before a rigid impact has eta(0) = 0, so a = 0.
     b = np.ascontiguousarray(buf["after"][:, 1] * coef[0] / spec[2])
+    certified = _certified(spec, b, xi, scene.window, rtol, rest[1][0], rest[2][0],
+                           workspace(n, tables[0])[0])
     replay, stats, _ = peak_stages(np.zeros_like(b), b, spec, scene.window, rtol, final)
     schema = arrow_schema(scene, scene.seed, count)
     cols = compute_rows(scene, scene.seed, 0, count)
-    chunk = max(1, count // 4)
+    # Chunks large enough for the location table.
+    chunk = max(location_table.MIN_STRIKES, count // 4)
 
     def encode():
         return (pa.Table.from_arrays([arrow_column(cols[f.name], f.type) for f in schema],
@@ -382,6 +408,7 @@ def main():
             "setup (modal impulse direction, G)": setup,
             "impact (restitution)": impact,
             "finish without peaks (energy, initial conditions)": lambda: finish([False, False]),
+            "finish with the tip peak (table)": lambda: finish([True, False], rest),
             "finish with the tip peak": lambda: finish([True, False]),
             **replay,
             "strike_many (no peak)": lambda: strike_many(
@@ -400,6 +427,7 @@ def main():
         big_codecs = codec_table(big_table, tmp, args.codec_repeats)
     finish_none = t["finish without peaks (energy, initial conditions)"]
     search = t.pop("finish with the tip peak") - finish_none
+    tabled = t.pop("finish with the tip peak (table)") - finish_none
     kernels = (finish_none + t["setup (modal impulse direction, G)"]
                + t["impact (restitution)"])
     run = t.pop("run_campaign")
@@ -418,13 +446,25 @@ def main():
       "impact, amplitudes)"] = search - alone
     t["Python layer of strike_many (validation, allocation)"] = python
     t.update(parquet)
+    # The campaign's path: the maximum from the table (the full search's rows apart).
+    full = {k: t.pop(k) for k in list(t) if k in STAGES.values() or k.startswith(
+        ("search, other", "set-up of each search"))}
+    t["tip maximum from the location table (fallbacks to the full search included)"] = tabled
+    t.update(parquet)
     total = sum(t.values())
     print(f"\n| stage | µs/strike | share |\n|---|---:|---:|")
-    print(f"| (certified peak search of the tip, total) | {search / count * 1e6:.3f} | "
-          f"{search / total:.1%} |")
     for name in t:
         print(f"| {name} | {t[name] / count * 1e6:.3f} | {t[name] / total:.1%} |")
     print(f"| **sum** | **{total / count * 1e6:.3f}** | 100% |")
+    print(f"\nlocation table: {location_table.INTERVALS:,} intervals, filled at the nodes of "
+          f"these strikes in {fill:.3f} s on {numba.get_num_threads()} thread(s) (once per "
+          f"campaign: {fill / count * 1e6:.3f} µs per strike of this batch); it certifies "
+          f"{certified.mean():.2%} of the strikes, the others take the full search")
+    print(f"\nthe full certified search, for comparison: {search / count * 1e6:.3f} µs/strike "
+          f"({search / tabled:.1f}x the table's)")
+    print(f"| stage of the full search | µs/strike | share of it |\n|---|---:|---:|")
+    for name in full:
+        print(f"| {name} | {full[name] / count * 1e6:.3f} | {full[name] / search:.1%} |")
     coarse = stats[:, _LEVEL] >= 0
     print(f"\nreplay counters per strike (mean): low-mode screen used by {coarse.mean():.1%} "
           f"of the strikes; coarse points {stats[:, _COARSE_POINTS].mean():.1f}, fine points "

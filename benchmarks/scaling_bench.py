@@ -42,7 +42,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from bladestrike import rotating_solution, strike_many
+from bladestrike import location_table, rotating_solution, strike_many
 from bladestrike.bench import machine, numpy_baseline, numpy_impact, parabolic_max, \
     reference_peaks
 from bladestrike.kernels import peak
@@ -178,6 +178,21 @@ def reference_tip(sol, etadot, window):
     return ref, samples
 
 
+#: Fewest strikes of an engine run: the size of a batch that uses the location table
+#: (bladestrike.location_table), as every chunk of a campaign does.
+TABLED = location_table.MIN_STRIKES
+
+
+def tabled_tip(sol, strikes, window, rtol, count):
+    """strike_many's tip maximum (and modal state) of the first ``count`` strikes, computed
+    in a batch of at least TABLED strikes, as a campaign computes them: the errors are
+    then those of the rows a campaign writes."""
+    loc, mass, e = strikes.take(max(count, TABLED))
+    r = strike_many(sol, loc, mass, e, window=window, peak_rtol=rtol, peaks=("tip",),
+                    modal=True)
+    return {k: v[:count] for k, v in r.items()}
+
+
 def search_work(sol, etadot, window, rtol, count):
     """Fine grid intervals of the window and mean evaluations of the tip's peak search per
     strike (peak_abs on the first ``count`` strikes)."""
@@ -204,7 +219,7 @@ def base_engine(scene, strikes, args):
             strike_many(sol, loc, mass, e, window=BASE["window"], peak_rtol=scene.peak_rtol,
                         peaks=BASE["outputs"])
         numba.set_num_threads(BASE["threads"])
-        count = min(strikes.count, sized(engine, args.budget))
+        count = min(strikes.count, sized(engine, args.budget, least=TABLED))
 
         def fn():
             # The base's own threads, whatever the row's (its engine sets them back).
@@ -235,7 +250,7 @@ def measure(scene, strikes, cfg, args, label):
         loc, mass, e = strikes.take(count, contact)
         return _numpy_rows(sol, loc, mass, e, window, cfg["outputs"])
 
-    n_engine = min(strikes.count, sized(engine, args.budget))
+    n_engine = min(strikes.count, sized(engine, args.budget, least=TABLED))
     n_numpy = min(strikes.count, sized(baseline, args.budget, least=16))
     base = base_engine(scene, strikes, args)
     cpu = {}
@@ -248,9 +263,7 @@ def measure(scene, strikes, cfg, args, label):
     if "tip" in cfg["outputs"]:
         # At least 64 strikes however slow the baseline (it runs on them once more).
         m = min(args.reference, strikes.count, max(64, n_numpy))
-        loc, mass, e = strikes.take(m)
-        r = strike_many(sol, loc, mass, e, window=window, peak_rtol=rtol, peaks=("tip",),
-                        modal=True)
+        r = tabled_tip(sol, strikes, window, rtol, m)
         etadot = r["modal"][:, 1]
         ref, samples = reference_tip(sol, etadot, window)
         row["error"] = float(np.max(np.abs(r["max_tip_deflection"] - ref) / ref))
@@ -354,15 +367,13 @@ def measure_targets(scene, strikes, args):
         baseline(count)
         blas_threads(2)
 
-    n_engine = min(strikes.count, sized(engine, 4 * args.budget))
+    n_engine = min(strikes.count, sized(engine, 4 * args.budget, least=TABLED))
     n_numpy = min(strikes.count, sized(baseline, 4 * args.budget))
     runs = {"engine": lambda: engine(n_engine), "numpy": lambda: baseline(n_numpy),
             "numpy1": lambda: one_thread(n_numpy)}
     t = best_of(runs, args.repeats)
     m = min(strikes.count, args.error_strikes)
-    loc, mass, e = strikes.take(m)
-    r = strike_many(sol, loc, mass, e, window=scene.window, peak_rtol=rtol, peaks=("tip",),
-                    modal=True)
+    r = tabled_tip(sol, strikes, scene.window, rtol, m)
     ref, samples = reference_tip(sol, r["modal"][:, 1], scene.window)
     error = float(np.max(np.abs(r["max_tip_deflection"] - ref) / ref))
     numpy_error = float(np.max(np.abs(baseline(m) - ref) / ref))
@@ -505,7 +516,7 @@ def main(argv=None):
           f"average at start {', '.join(f'{v:.2f}' for v in os.getloadavg())}; "
           f"best of {args.repeats}, about {args.budget:g} s per timed call; "
           f"OpenBLAS threads set: {blas_threads(2)}")
-    strikes = Strikes(scene, 200_000 if not args.quick else 5000)
+    strikes = Strikes(scene, 200_000 if not args.quick else TABLED)
     results = {}
     for name, values in tables.items():
         results[name] = []
