@@ -132,6 +132,15 @@ def strike_many(solution, location, mass, restitution,
         Modal damping ratio zeta of every rotating mode, or one per mode, in [0, 0.99]
         (default 0, the paper's undamped beam).
 
+    Notes
+    -----
+    A batch of at least :data:`bladestrike.location_table.MIN_STRIKES` rigid
+    (restitution) strikes on a beam at rest takes the tip and root maxima from a table over
+    the impact location wherever it certifies them (:mod:`bladestrike.location_table`),
+    with the same certificate as the peak search, which computes the others. The two can
+    differ in the last bits of a maximum, so the same strike in a smaller batch can too;
+    a batch's rows do not depend on what the table held before, nor on the threads.
+
     Returns
     -------
     dict of ndarray

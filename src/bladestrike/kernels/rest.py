@@ -21,9 +21,10 @@ b is, the bound below holds):
 
     F(b) <= |lambda| F(v) + F(r) <= |lambda| ((1 - t) U_j + t U_(j+1)) + sum_k |r_k| = B.
 
-Newton's method on y' = 0 from tau_j and from tau_(j+1) (from their interpolation when they
-are one peak, where it usually has converged already; the table holds the phasors
-exp(s_k tau_j), so that no sine or cosine is taken) gives values M that |y| takes. When B <= M (1 + rtol) + noise (noise of
+Newton's method on y' = 0 from tau_j and from tau_(j+1) (from the cubic through the peak
+times of the four nodes around x when they are one peak, where it has usually converged
+already; the table holds the phasors exp(s_k tau_j), so that no sine or cosine is taken)
+gives values M that |y| takes. When B <= M (1 + rtol) + noise (noise of
 :mod:`.peak`, less the rounding of B itself), M is certified exactly as the full search
 certifies its maximum: :func:`rest_peak` returns it; otherwise the caller runs the full
 search. The remainder r is of order h^2 beta'' (h = 1 / K), so the bound is tight where
@@ -152,7 +153,8 @@ def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
     rtol : float
         Relative tolerance of the maximum (:mod:`.peak`).
     beta, peaks : ndarray, shapes (K + 1, n) and (K + 1, node_columns(n))
-        One output's location table, filled at the nodes j and j + 1 of x's interval.
+        One output's location table, filled at the nodes j, j + 1 of x's interval
+        [x_j, x_(j+1)] and m - 1 .. m + 2, m = j kept in 1..K - 2.
     floats : ndarray
         The ``floats`` of a peak-search workspace (:func:`bladestrike.kernels.peak.workspace`).
 
@@ -195,9 +197,21 @@ def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
     noise = ROUNDOFF_FACTOR * n * _EPS * total
     t0 = peaks[j, NODE_TIME]
     t1 = peaks[j + 1, NODE_TIME]
-    if abs(t1 - t0) * spec[0, n - 1] <= 0.5:
-        # One peak: Newton from the times' interpolation (usually within round-off of the
-        # strike's peak already), reached from the nearer node.
+    # The start: the peak time of the four nodes around x interpolated by a cubic (within
+    # round-off of the strike's peak time, where Newton has converged at once), when they
+    # hold one peak; else the two nodes' times.
+    m = min(intervals - 2, max(1, j))
+    u = u - m
+    tm = peaks[m - 1, NODE_TIME]
+    tp = peaks[m + 2, NODE_TIME]
+    if max(abs(t1 - t0), abs(tm - t0), abs(tp - t0)) * spec[0, n - 1] <= 0.5:
+        near = j + int(t > 0.5)
+        start = ((u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0 * peaks[m, NODE_TIME]
+                 - (u + 1.0) * u * (u - 2.0) / 2.0 * peaks[m + 1, NODE_TIME]
+                 - u * (u - 1.0) * (u - 2.0) / 6.0 * tm + (u + 1.0) * u * (u - 1.0) / 6.0 * tp)
+        best, when = _polished(spec, b, peaks[near], start - peaks[near, NODE_TIME],
+                               duration, floats)
+    elif abs(t1 - t0) * spec[0, n - 1] <= 0.5:
         near = j + int(t > 0.5)
         start = (1.0 - t) * t0 + t * t1
         best, when = _polished(spec, b, peaks[near], start - peaks[near, NODE_TIME],
