@@ -327,10 +327,13 @@ def measure_models(scene, strikes, args):
                  (flock, flock_baseline)}
     rows = []
     for name, (fn, base) in cases.items():
-        n = min(strikes.count, sized(fn, args.budget, least=16))
+        # The restitution kernel, here and as every baseline, on batches of a campaign's
+        # chunk size or more, which take their maxima from the location table.
+        n = min(strikes.count, sized(fn, args.budget,
+                                     least=TABLED if name == "restitution" else 16))
         fns = {"model": lambda fn=fn, n=n: fn(n)}
         if base is not None:
-            nb = min(strikes.count, sized(base, args.budget, least=16))
+            nb = min(strikes.count, sized(base, args.budget, least=TABLED))
             fns["base"] = lambda base=base, nb=nb: base(nb)
         t = best_of(fns, args.repeats)
         row = {"label": name, "rate": n / t["model"], "strikes": n}
