@@ -103,16 +103,19 @@ def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rt
                 total += abs(beta[w, j, k])
             peak, tau, _ = _peak_search(zero, beta[w, j], spec, duration, node_rtol, tables,
                                         work)
-            peaks[w, j, NODE_BOUND] = peak * (1.0 + node_rtol) + ROUNDOFF_FACTOR * n * _EPS * total
+            noise = ROUNDOFF_FACTOR * n * _EPS * total
+            peaks[w, j, NODE_BOUND] = peak * (1.0 + node_rtol) + noise
             # One more Newton step puts an interior peak's time within round-off of the
             # critical point (the search stops within sqrt(4 eps |y / y''|) of it), so
-            # that the times of two nodes interpolate the peak's time between them.
+            # that the times of the nodes interpolate the peak's time between them. Only
+            # a step that short: at a maximum on the window's end y' is not 0. (The time
+            # is only Newton's start for the strikes; the bound does not depend on it.)
             for k in range(n):
                 c, sn = exp_phase(spec[1, k], spec[2, k], tau)
                 floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(0.0, beta[w, j, k], c, sn)
-            _, yp, ypp = _derivatives(spec, floats, _WORK_A)
-            if ypp != 0.0 and 0.0 < tau - yp / ypp < duration:
-                tau -= yp / ypp
+            y, yp, ypp = _derivatives(spec, floats, _WORK_A)
+            if y * ypp < 0.0 and abs(yp) * spec[0, n - 1] <= 1e-3 * abs(ypp):
+                tau = min(duration, max(0.0, tau - yp / ypp))
             peaks[w, j, NODE_TIME] = tau
             for k in range(n):
                 c, sn = exp_phase(spec[1, k], spec[2, k], tau)
