@@ -84,13 +84,15 @@ def arrow_schema(scene, seed, strikes):
     return pa.schema(fields, metadata=meta)
 
 
-def chunk_table(scene, seed, strikes, chunk_size, index, schema):
+def chunk_table(scene, seed, strikes, chunk_size, index, schema, drawn=None):
     """The pyarrow Tables of chunk ``index``: its rows' inputs and requested outputs, and
-    the per-strike table (None unless the scene asks for it)."""
+    the per-strike table (None unless the scene asks for it). ``drawn``: the chunk's
+    parameters, if already drawn (:func:`bladestrike.campaign.rows.compute_rows`)."""
     import pyarrow as pa
 
     start = index * chunk_size
-    cols = compute_rows(scene, seed, start, start + chunk_rows(index, chunk_size, strikes))
+    cols = compute_rows(scene, seed, start, start + chunk_rows(index, chunk_size, strikes),
+                        drawn)
     table = pa.Table.from_arrays([arrow_column(cols[f.name], f.type) for f in schema],
                                  schema=schema)
     if "_strikes" not in cols:

@@ -31,14 +31,22 @@ def _speed_groups(omega):
     return [(w, np.flatnonzero(inverse == g)) for g, w in enumerate(speeds)]
 
 
-def compute_rows(scene, seed, start, stop):
+def draw_rows(scene, seed, start, stop):
+    """The sampled parameters of rows ``start .. stop - 1`` (:func:`bladestrike.sampling.draw`
+    with the scene's distributions and sampler): what :func:`compute_rows` starts from."""
+    return draw(scene.distributions, seed, start, stop, scene.sampler)
+
+
+def compute_rows(scene, seed, start, stop, drawn=None):
     """Columns (dict of arrays) of rows ``start .. stop - 1``: inputs and requested outputs.
 
     A row is a strike, or for a sequence scene (:attr:`Scene.sequence`) a realization; a
     scene with ``strike_table`` also gets the key ``"_strikes"``: the per-strike columns
-    of :data:`bladestrike.outputs.STRIKE_COLUMNS`.
+    of :data:`bladestrike.outputs.STRIKE_COLUMNS`. ``drawn``: the rows' parameters from
+    :func:`draw_rows`, if already drawn (a campaign draws the next chunk's while it
+    computes this one's).
     """
-    p = draw(scene.distributions, seed, start, stop, scene.sampler)
+    p = draw_rows(scene, seed, start, stop) if drawn is None else dict(drawn)
     if scene.profile is not None:
         p["omega"] = scene.profile.speed(p["time"])[0]
     n = stop - start

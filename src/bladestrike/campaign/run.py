@@ -19,6 +19,7 @@ from ..sampling import BLOCK
 from ..scene import seed_value, strike_count
 from .parquet import (MANIFEST, SUCCESS, arrow_schema, chunk_name, chunk_rows, chunk_table,
                       write_chunk)
+from .rows import draw_rows
 from .store import Store
 
 #: Default strikes per chunk file (a multiple of the random block size).
@@ -133,11 +134,22 @@ def _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progres
 
 def _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done):
     # One writer thread: chunk c is compressed and written while chunk c + 1 is computed
-    # (the kernels and pyarrow both release the GIL). At most one write is pending.
-    with ThreadPoolExecutor(max_workers=1) as writer:
+    # (the kernels and pyarrow both release the GIL). At most one write is pending. One
+    # sampling thread draws chunk c + 1's parameters while chunk c is computed (they
+    # depend only on the scene, the seed and the rows).
+    def drawn(c):
+        start = c * chunk_size
+        return draw_rows(scene, seed, start, start + chunk_rows(c, chunk_size, strikes))
+
+    with ThreadPoolExecutor(max_workers=1) as writer, \
+            ThreadPoolExecutor(max_workers=1) as sampler:
         pending = None
-        for c in todo:
-            table = chunk_table(scene, seed, strikes, chunk_size, c, schema)
+        upcoming = sampler.submit(drawn, todo[0]) if todo else None
+        for i, c in enumerate(todo):
+            params = upcoming.result()
+            if i + 1 < len(todo):
+                upcoming = sampler.submit(drawn, todo[i + 1])
+            table = chunk_table(scene, seed, strikes, chunk_size, c, schema, params)
             if pending is not None:
                 rows = pending.result()
                 done += rows
