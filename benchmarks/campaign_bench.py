@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bladestrike import rotating_solution, strike_many
+from bladestrike import location_table, rotating_solution, strike_many
 from bladestrike.bench import ivp_peaks, numpy_baseline, reference_peaks
 from bladestrike.sampling import draw
 from bladestrike.scene import load_scene
@@ -41,7 +41,10 @@ SCENE = ROOT / "campaigns" / "bench.toml"
 def end_to_end(strikes):
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "bladestrike", "run", str(SCENE), "--quiet"]
-        subprocess.run(cmd + ["--out", f"{tmp}/warm", "--strikes", "1000"], check=True)
+        # The untimed run is one chunk large enough for the location table, so that every
+        # kernel the timed command runs (the table's fill too) is in numba's cache.
+        warm = str(location_table.MIN_STRIKES)
+        subprocess.run(cmd + ["--out", f"{tmp}/warm", "--strikes", warm], check=True)
         t = time.perf_counter()
         subprocess.run(cmd + ["--out", f"{tmp}/run", "--strikes", str(strikes)], check=True)
         return strikes / (time.perf_counter() - t)
@@ -65,14 +68,14 @@ def main():
     strike_many(sol, p["location"][:10], p["mass"][:10], p["restitution"][:10], peaks=("tip",))
     # Twice: the first call also fills the location table (bladestrike.location_table), as
     # a campaign's first chunk does; the second is the rate of every later chunk.
-    t_first = 0.0
+    times = []
     for _ in range(2):
         t0 = time.perf_counter()
         ours = strike_many(sol, p["location"], p["mass"], p["restitution"],
                            window=scene.window, peak_rtol=scene.peak_rtol,
                            peaks=("tip",))["max_tip_deflection"]
-        t_ours = time.perf_counter() - t0
-        t_first = t_first or t_ours
+        times.append(time.perf_counter() - t0)
+    t_first, t_ours = times
     t0 = time.perf_counter()
     (base,) = numpy_baseline(sol, p["location"], p["mass"], p["restitution"], scene.window, 12,
                              outputs=("tip",))

@@ -434,21 +434,19 @@ def main():
     computed = t.pop("chunks")
     python = t.pop("strike_many (no peak)") - kernels
     parquet = {k: t.pop(k) for k in list(t) if k.startswith("Parquet")}
+    # The full search's stages by replay, apart from the campaign's path below.
+    full = {}
     previous = 0.0
     for stop, name in STAGES.items():
         cumulative = t.pop(f"replay {stop}")
-        t[name] = cumulative - previous
+        full[name] = cumulative - previous
         previous = cumulative
     alone = t.pop("search alone")
-    t["search, other (bookkeeping; work before the running best reaches the max; "
-      "the last Newton)"] = alone - previous
-    t["set-up of each search in finish_strikes (window_peak: extension back to the "
-      "impact, amplitudes)"] = search - alone
+    full["search, other (bookkeeping; work before the running best reaches the max; "
+         "the last Newton)"] = alone - previous
+    full["set-up of each search in finish_strikes (window_peak: extension back to the "
+         "impact, amplitudes)"] = search - alone
     t["Python layer of strike_many (validation, allocation)"] = python
-    t.update(parquet)
-    # The campaign's path: the maximum from the table (the full search's rows apart).
-    full = {k: t.pop(k) for k in list(t) if k in STAGES.values() or k.startswith(
-        ("search, other", "set-up of each search"))}
     t["tip maximum from the location table (fallbacks to the full search included)"] = tabled
     t.update(parquet)
     total = sum(t.values())

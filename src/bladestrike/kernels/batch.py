@@ -175,7 +175,7 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
     tables : tuple
         The window's peak tables (:func:`bladestrike.kernels.peak.peak_tables`).
     rest : tuple
-        (xi (N,), beta (2, K + 1, n), peaks (2, K + 1, NODE_COLUMNS)): the strikes'
+        (xi (N,), beta (2, K + 1, n), peaks (2, K + 1, node_columns(n))): the strikes'
         locations a / L and the location tables of :mod:`bladestrike.kernels.rest`, filled
         at the nodes of every strike's interval (K = 0: none). A strike that leaves the beam
         at rest before an instantaneous impact takes its maximum from them when they

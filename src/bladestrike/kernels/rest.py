@@ -200,23 +200,24 @@ def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
     noise = ROUNDOFF_FACTOR * n * _EPS * total
     t0 = peaks[j, NODE_TIME]
     t1 = peaks[j + 1, NODE_TIME]
-    # The start: the peak time of the four nodes around x interpolated by a cubic (within
-    # round-off of the strike's peak time, where Newton has converged at once), when they
-    # hold one peak; else the two nodes' times.
-    m = min(intervals - 2, max(1, j))
-    u = u - m
-    tm = peaks[m - 1, NODE_TIME]
-    tp = peaks[m + 2, NODE_TIME]
-    if max(abs(t1 - t0), abs(tm - t0), abs(tp - t0)) * spec[0, n - 1] <= 0.5:
+    fastest = spec[0, n - 1]
+    if abs(t1 - t0) * fastest <= 0.5:
+        # One peak: Newton starts from the cubic through the peak times of the four nodes
+        # around x (within round-off of the strike's peak time, where Newton has converged
+        # at once) when they hold that peak too, else from the two nodes' times; it
+        # reaches the start from the nearer node.
+        m = min(intervals - 2, max(1, j))
+        u = u - m
+        tm = peaks[m - 1, NODE_TIME]
+        tp = peaks[m + 2, NODE_TIME]
+        if max(abs(tm - t0), abs(tp - t0)) * fastest <= 0.5:
+            start = ((u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0 * peaks[m, NODE_TIME]
+                     - (u + 1.0) * u * (u - 2.0) / 2.0 * peaks[m + 1, NODE_TIME]
+                     - u * (u - 1.0) * (u - 2.0) / 6.0 * tm
+                     + (u + 1.0) * u * (u - 1.0) / 6.0 * tp)
+        else:
+            start = (1.0 - t) * t0 + t * t1
         near = j + int(t > 0.5)
-        start = ((u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0 * peaks[m, NODE_TIME]
-                 - (u + 1.0) * u * (u - 2.0) / 2.0 * peaks[m + 1, NODE_TIME]
-                 - u * (u - 1.0) * (u - 2.0) / 6.0 * tm + (u + 1.0) * u * (u - 1.0) / 6.0 * tp)
-        best, when = _polished(spec, b, peaks[near], start - peaks[near, NODE_TIME],
-                               duration, floats)
-    elif abs(t1 - t0) * spec[0, n - 1] <= 0.5:
-        near = j + int(t > 0.5)
-        start = (1.0 - t) * t0 + t * t1
         best, when = _polished(spec, b, peaks[near], start - peaks[near, NODE_TIME],
                                duration, floats)
     else:
