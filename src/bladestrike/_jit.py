@@ -11,7 +11,8 @@ the peak search relies on IEEE rounding to bound its own error.
 
 import numba
 
-_OPTIONS = {"nopython": True, "cache": True, "fastmath": False, "nogil": True}
+_OPTIONS = {"nopython": True, "cache": True, "fastmath": False, "nogil": True,
+            "error_model": "numpy"}
 
 
 def kernel(func):

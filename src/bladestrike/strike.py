@@ -5,6 +5,7 @@
 time history and beam shapes of its free response.
 """
 
+import os
 import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -59,6 +60,11 @@ _RANGES_PER_THREAD = 8
 _MODAL_VALUES_PER_CALL = 1 << 20
 #: Per Python thread, the work arrays of its last strike batch (_batch_buffers).
 _kept = threading.local()
+#: Thread pools of on_threads, by their number of workers (a forked child starts its own:
+#: the parent's workers do not exist there).
+_pools = {}
+_pools_lock = threading.Lock()
+os.register_at_fork(after_in_child=_pools.clear)
 
 
 class LinearValidityWarning(UserWarning):
@@ -226,16 +232,28 @@ def _spanwise(solution, kind, modal, start, spec, window, rtol, time):
 def on_threads(count, kernel, *args):
     """Run ``kernel(lo, hi, *args)`` over the strikes 0 .. count - 1, in ranges on numba's
     number of threads (the kernels release the GIL). Each strike is computed alone, so
-    the values do not depend on the threads or the ranges."""
+    the values do not depend on the threads or the ranges. ``kernel`` may be a Python
+    function that calls kernels; it must not call on_threads itself."""
     threads = min(numba.get_num_threads(), -(-count // STRIKES_PER_BLOCK))
     if threads <= 1:
         kernel(0, count, *args)
         return
     step = max(STRIKES_PER_BLOCK, -(-count // (_RANGES_PER_THREAD * threads)))
-    with ThreadPoolExecutor(max_workers=threads) as pool:
-        for done in [pool.submit(kernel, lo, min(count, lo + step), *args)
-                     for lo in range(0, count, step)]:
-            done.result()
+    pool = _pool(threads)
+    for done in [pool.submit(kernel, lo, min(count, lo + step), *args)
+                 for lo in range(0, count, step)]:
+        done.result()
+
+
+def _pool(threads):
+    # The process's thread pool of ``threads`` workers, started on first use and kept:
+    # starting threads for every call cost more than a small batch's strikes.
+    with _pools_lock:
+        pool = _pools.get(threads)
+        if pool is None:
+            pool = _pools[threads] = ThreadPoolExecutor(max_workers=threads,
+                                                       thread_name_prefix="bladestrike")
+        return pool
 
 
 def _batch_buffers(m, n):
@@ -262,19 +280,28 @@ def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, ou
     p, inverse_mass, ydot, before, after = (b[:m] for b in buffers)
     rows = out if out.flags.c_contiguous else np.empty(out.shape)
     phase_max = np.empty((0 if impact.kind == "restitution" else m, 2, 2))
-    on_threads(m, setup_strikes, _model(solution), np.ascontiguousarray(solution.vectors),
-                np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
-                np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
-    on_threads(m, _IMPACT_STAGES[impact.kind], impact.stage_array(), spec, coef, window,
-                strikes, p, inverse_mass, ydot, before, after, phase_max, rows)
     tables = peak_tables(spec, window)
     rest = location_table.no_table(n)
     if tabled:
         rest = location_table.location_table(
             solution, spec, coef, window, rtol, want,
             strikes[layouts.STRIKE_LOCATION] / solution.beam.length, tables, on_threads)
-    on_threads(m, finish_strikes, spec, coef, window, rtol, want, after, phase_max, rows,
-                modal, tables, rest)
+    setup = (_model(solution), np.ascontiguousarray(solution.vectors),
+             np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
+             np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
+    impact_stage = _IMPACT_STAGES[impact.kind]
+    impact_args = (impact.stage_array(), spec, coef, window, strikes, p, inverse_mass, ydot,
+                   before, after, phase_max, rows)
+    finish = (spec, coef, window, rtol, want, after, phase_max, rows, modal, tables, rest)
+
+    def stages(lo, hi):
+        # A range's three stages on one thread, one after the other: its work arrays are
+        # still in that core's cache for the next stage.
+        setup_strikes(lo, hi, *setup)
+        impact_stage(lo, hi, *impact_args)
+        finish_strikes(lo, hi, *finish)
+
+    on_threads(m, stages)
     if rows is not out:
         out[:] = rows
 

@@ -43,7 +43,7 @@ from .rest import rest_peak
 STRIKES_PER_BLOCK = 64
 
 
-@kernel
+@inline_kernel
 def _times(matrix, vector, out):
     # out = matrix @ vector with explicit loops.
     for j in range(matrix.shape[0]):
@@ -190,10 +190,10 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
     back = np.empty((2, n))
     for i in range(lo, hi):
         t_end = out[OUT_CONTACT_DURATION, i]
-        # The free response from t_end, extended back to the start of the impact.
-        advance(spec, after[i, 0], after[i, 1], -t_end, eta0, etadot0)
         out[OUT_ENERGY, i] = vibration_energy(spec, after[i, 0], after[i, 1])
         if modal.shape[0] > 0:
+            # The free response from t_end, extended back to the start of the impact.
+            advance(spec, after[i, 0], after[i, 1], -t_end, eta0, etadot0)
             for k in range(n):
                 modal[i, 0, k] = eta0[k]
                 modal[i, 1, k] = etadot0[k]

@@ -45,7 +45,7 @@ def free_mode(spec, k, eta, etadot, t):
     return eta * c + b * sn, etadot * c - (w * eta + sg * b) * sn
 
 
-@kernel
+@inline_kernel
 def advance(spec, eta, etadot, tau, eta_out, etadot_out):
     """Free response of every mode from (eta, eta') over tau [s] (any sign) into the outputs."""
     if tau == 0.0:
@@ -76,7 +76,7 @@ def dot(p, x):
     return total
 
 
-@kernel
+@inline_kernel
 def vibration_energy(spec, eta, etadot):
     """1/2 sum_k (eta'_k^2 + Omega_k^2 eta_k^2) [J] of the modal state."""
     energy = 0.0

@@ -48,7 +48,7 @@ def eval_modes(table, xi, out):
             out[2, i, j] = b * b * (odd + decay + c - sigma * s)
 
 
-@kernel
+@inline_kernel
 def eval_phi_at(table, xi, out):
     """Eigenfunction values phi_i(xi) at one position, written into ``out`` (n,)."""
     for i in range(table.shape[1]):
@@ -56,7 +56,7 @@ def eval_phi_at(table, xi, out):
         out[i] = odd + (decay - c) + table[1, i] * s
 
 
-@kernel
+@inline_kernel
 def transpose_times(matrix, vector, out):
     """out = matrix^T @ vector with explicit loops (no BLAS call, no allocation)."""
     for k in range(matrix.shape[1]):
@@ -66,7 +66,7 @@ def transpose_times(matrix, vector, out):
         out[k] = acc
 
 
-@kernel
+@inline_kernel
 def modal_point(table, vectors, xi, phi, out):
     """The point's modal vector p = V^T phi(xi) into ``out`` (n,) (``phi`` (n,): written
     with the eigenfunction values phi(xi)); V: M-orthonormal modes (n, n) in columns."""

@@ -489,6 +489,9 @@ def _polish(spec, floats, t, lo, hi, fastest):
     return y, yp, ypp, t, evaluations
 
 
+_polish_inline = inline_kernel(_polish.py_func)
+
+
 @inline_kernel
 def _remainder(lvl, h, spec, floats, e0, e1):
     # The refinement bound's remainder for a piece of width w = h / 2^lvl (module

@@ -35,11 +35,11 @@ not: those strikes take the full search.
 
 import numpy as np
 
-from .._jit import kernel
+from .._jit import inline_kernel, kernel
 from .free import exp_phase
 from .modes import modal_point
 from .peak import (_EPS, _WORK_A, _WORK_B, ROUNDOFF_FACTOR, _advance, _derivatives,
-                   _peak_search, _polish, _rotate, workspace)
+                   _peak_search, _polish_inline as _polish, _rotate, workspace)
 
 #: Node columns of the table's peaks: the upper bound U_j, the time tau_j [s], then the
 #: phasors exp(s_k tau_j) of its modes (real parts from NODE_PHASOR, imaginary parts n
@@ -123,7 +123,7 @@ def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rt
                 peaks[w, j, NODE_PHASOR + n + k] = sn
 
 
-@kernel
+@inline_kernel
 def _polished(spec, b, node, shift, duration, floats):
     # |y| and its time after Newton on y' = 0 from ``shift`` [s] after a node's time, for
     # y = sum_k b_k g_k; ``node``: that node's row of the table's peaks. The node's
@@ -139,7 +139,7 @@ def _polished(spec, b, node, shift, duration, floats):
     return abs(y), start + t
 
 
-@kernel
+@inline_kernel
 def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
     """The certified maximum of |y| for y = sum_k b_k g_k at location x from the table.
 
