@@ -6,7 +6,11 @@ machine code on disk, so only the first call on a machine pays for compilation. 
 uses numba's parallel back end: its parfor wrappers cost seconds of compilation each, so
 the Python layer runs serial kernels over ranges of strikes on threads instead.
 ``fastmath`` stays off on purpose: NaN and inf must survive to be detected, and
-the peak search relies on IEEE rounding to bound its own error.
+the peak search relies on IEEE rounding to bound its own error. Division follows numpy's
+error model: a division by zero gives inf or NaN, which the callers detect as they detect
+any other, instead of raising; the raise paths of Python's model would also keep numba's
+pruning of reference counts from removing the increfs of the helpers called per strike
+(measured with perf: a quarter of a strike's time before).
 """
 
 import numba
