@@ -37,9 +37,10 @@ each stage's share of their sum:
 Then: the replay's counters (which coarse level, points sampled, candidates); the
 in-process campaign (:func:`bladestrike.campaign.run_campaign`, one numba thread) against
 the sum; whether the campaign's writer thread hides the writing (2 threads, default-size
-chunks); and the Parquet codecs (none, snappy, lz4, zstd at levels 1, 3, 9) on one chunk:
-write time, file size, both as ratios to snappy (the campaign's codec), and whether the
-rows read back identical.
+chunks); and the Parquet codecs (none, snappy, lz4, zstd at levels 1, 3, 9; statistics of
+strike_id only, as the campaign writes, and snappy with those of every column) on one
+chunk: write time, file size, both as ratios to snappy (the campaign's codec), and whether
+the rows read back identical.
 
     python benchmarks/profile_bench.py [--strikes 32768] [--repeats 7] [--codec-repeats 5]
         [--overlap-chunks 4] [--repeats-overlap 3]
@@ -270,8 +271,10 @@ def peak_stages(a, b, spec, duration, rtol, final):
     return fns, stats, tables
 
 
-CODECS = (("none", None), ("snappy", None), ("lz4", None), ("zstd", 1), ("zstd", 3),
-          ("zstd", 9))
+#: (codec, level, statistics of every column): the campaign writes statistics of strike_id
+#: only (campaign.parquet.write_chunk); one row shows what those of every column cost.
+CODECS = (("none", None, False), ("snappy", None, False), ("snappy", None, True),
+          ("lz4", None, False), ("zstd", 1, False), ("zstd", 3, False), ("zstd", 9, False))
 
 
 def codec_table(table, tmp, repeats):
@@ -280,13 +283,15 @@ def codec_table(table, tmp, repeats):
     whether the rows read back identical. Returns {label: (seconds, bytes, identical)}."""
     import pyarrow.parquet as pq
 
-    label = {c: c[0] if c[1] is None else f"{c[0]} (level {c[1]})" for c in CODECS}
+    label = {c: (c[0] if c[1] is None else f"{c[0]} (level {c[1]})")
+             + (", statistics of every column" if c[2] else "") for c in CODECS}
     best = {c: float("inf") for c in CODECS}
     for r in range(repeats + 1):
         for c in CODECS:
             t = time.perf_counter()
             pq.write_table(table, f"{tmp}/codec.parquet", compression=c[0],
-                           compression_level=c[1], use_dictionary=False)
+                           compression_level=c[1], use_dictionary=False,
+                           write_statistics=True if c[2] else ["strike_id"])
             if r > 0:                                  # round 0: untimed
                 best[c] = min(best[c], time.perf_counter() - t)
             if r == repeats:

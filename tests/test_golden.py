@@ -2,10 +2,18 @@
 before the "One house" restructuring (tests/data/golden/, written from commit ee67202). This
 guards behaviour against refactoring; it is not physical validation.
 
-Every column is compared bit for bit except the maxima of the free response and their
-times, which the certified peak search returns only to its tolerance: a faster search
-(the low-mode screen) may land on another point of the same peak, or on another peak as
-high. Their comparison follows from the search's certificate (kernels/peak.py): a returned
+Integer and boolean columns are compared exactly. The float columns other than the maxima
+were bit for bit the same until the eigenfunction values at the impact point came from a
+recurrence over the modes (kernels/modes.py): they moved there by at most the sum of the two
+evaluations' error bounds, (8 (i + 1) + 16) u and 2 b_i u times the size of the stable
+form's terms (<= 5; tests/test_modes.py holds both), below 2e-13 for the <= 12 modes of
+these scenes. The impulse, velocities, energy and contact duration are smooth functions of
+those values (rational ones of p = V^T phi for a rigid impact), so they are compared to
+PERTURBED times their column's largest magnitude: 50 times that change.
+
+The maxima of the free response and their times are returned by the certified peak search
+only to its tolerance: a faster search (the low-mode screen) may land on another point of
+the same peak, or on another peak as high. Their comparison follows from the search's certificate (kernels/peak.py): a returned
 maximum M is within e0 (at most noise / 2) of a value |y| takes and max|y| <= M (1 + rtol)
 + noise, noise = ROUNDOFF_FACTOR n eps sum_k R_k. Two certified values M_old, M_new of one
 maximum therefore differ by at most
@@ -49,6 +57,9 @@ NOISE_RATIO = 10.0
 ISOLATED = 1e-9
 #: Times of the same peak agree to this [s].
 TIME_TOLERANCE = 1e-6
+#: The other float columns agree to this, relative to their largest magnitude (module
+#: docstring: the eigenfunction values at the impact point moved by < 2e-13).
+PERTURBED = 1e-11
 EPS = np.finfo(float).eps
 
 
@@ -72,6 +83,36 @@ def assert_peaks_certified(got, expected, rtol, modes):
             assert np.all(np.abs(t_new - t_old) <= TIME_TOLERANCE), time
 
 
+def assert_columns_close(got, expected):
+    """The same columns; floats within PERTURBED of their column's scale (NaN where NaN),
+    the others exactly."""
+    assert list(got.columns) == list(expected.columns)
+    for name in expected.columns:
+        new, old = got[name].to_numpy(), expected[name].to_numpy()
+        if old.dtype.kind != "f":
+            np.testing.assert_array_equal(new, old, err_msg=name)
+            continue
+        assert np.array_equal(np.isnan(new), np.isnan(old)), name
+        scale = np.nanmax(np.abs(old), initial=0.0)
+        assert np.nanmax(np.abs(new - old), initial=0.0) <= PERTURBED * scale, name
+
+
+def assert_values_close(got, expected):
+    """JSON values: floats within PERTURBED of their own magnitude, the rest equal."""
+    if isinstance(expected, dict):
+        assert set(got) == set(expected)
+        for key in expected:
+            assert_values_close(got[key], expected[key])
+    elif isinstance(expected, list):
+        assert len(got) == len(expected)
+        for a, b in zip(got, expected):
+            assert_values_close(a, b)
+    elif isinstance(expected, float):
+        assert abs(got - expected) <= PERTURBED * abs(expected), (got, expected)
+    else:
+        assert got == expected
+
+
 @pytest.mark.parametrize("name", SCENES)
 def test_campaign_rows_are_those_written_before(name, tmp_path):
     out = tmp_path / name
@@ -80,13 +121,11 @@ def test_campaign_rows_are_those_written_before(name, tmp_path):
     got = read_campaign(out)
     expected = pd.read_parquet(GOLDEN / f"{name}.parquet")
     searched = [c for c in expected.columns if c in PEAKS or c in PEAKS.values()]
-    pd.testing.assert_frame_equal(got.drop(columns=searched), expected.drop(columns=searched),
-                                  check_exact=True)
+    assert_columns_close(got.drop(columns=searched), expected.drop(columns=searched))
     assert_peaks_certified(got, expected, scene.peak_rtol, scene.modes)
     if name == "flock":
-        pd.testing.assert_frame_equal(read_strikes(out),
-                                      pd.read_parquet(GOLDEN / "flock_strikes.parquet"),
-                                      check_exact=True)
+        assert_columns_close(read_strikes(out),
+                             pd.read_parquet(GOLDEN / "flock_strikes.parquet"))
 
 
 @pytest.mark.parametrize("name", ["restitution", "contact", "pulse"])
@@ -115,8 +154,8 @@ def test_command_line_json_is_that_written_before(case):
     got = json.loads(done.stdout)
     expected = case["json"]
     searched = set(PEAKS) | set(PEAKS.values())
-    assert {k: v for k, v in got.items() if k not in searched} == \
-        {k: v for k, v in expected.items() if k not in searched}
+    assert_values_close({k: v for k, v in got.items() if k not in searched},
+                        {k: v for k, v in expected.items() if k not in searched})
     if "max_tip_deflection" in expected:
         args = case["args"]
         modes = int(args[args.index("--modes") + 1]) if "--modes" in args else DEFAULT_MODES

@@ -6,7 +6,8 @@ import mpmath
 import numpy as np
 import pytest
 
-from bladestrike.modes import cantilever_roots, mode_shapes
+from bladestrike.kernels.modes import eval_phi_at
+from bladestrike.modes import cantilever_roots, mode_shapes, mode_table
 from bladestrike.quadrature import dimensionless_integrals
 from reference import cantilever_root_mp, textbook_mode, textbook_mode_double
 
@@ -43,6 +44,36 @@ def test_eigenfunctions_match_high_precision_textbook_form(i, xi):
     assert abs(ours[0] - phi) <= tol
     assert abs(ours[1] - d1) <= tol * b
     assert abs(ours[2] - d2) <= tol * b * b
+
+
+def test_values_at_a_point_match_the_table_evaluated_exactly():
+    # eval_phi_at (a strike's impulse direction) takes modes i >= 1 from powers of
+    # exp(-h) and exp(i h), h = HALF_PI xi (kernels/modes.py). Its error against the same
+    # table evaluated in 40 digits, mode i (0-based): rounding h is amplified (2 i + 1)
+    # times (<= (2 i + 1) pi / 4 u), each of the i + 1 complex multiplications of the
+    # powers and of the step exp(2 i h) adds <= sqrt(2) 2 u, so the powers are within
+    # about 7.2 (i + 1) u relative; the Taylor factors and the five terms of the stable
+    # form add a few u more, each term no larger than its magnitude m_k:
+    # |error| <= (8 (i + 1) + 16) u sum_k m_k.
+    n = 200
+    table = mode_table(n)
+    xs = np.concatenate([[0.0, 1e-300, 1e-12, 1e-6, 0.25, 0.5, 1.0 - 2.0**-53, 1.0],
+                         np.random.default_rng(7).uniform(0.0, 1.0, 20)])
+    out = np.empty(n)
+    with mpmath.workdps(40):
+        for x in xs:
+            eval_phi_at(table, x, out)
+            if x == 0.0:
+                assert np.all(out == 0.0)            # every bracket vanishes exactly
+            X = mpmath.mpf(float(x))
+            for i in range(n):
+                b, sigma, a, e = (mpmath.mpf(float(v)) for v in table[:4, i])
+                terms = (a * e * mpmath.exp(b * X), a * e * mpmath.exp(-b * X),
+                         mpmath.exp(-b * X), mpmath.cos(b * X), sigma * mpmath.sin(b * X))
+                exact = terms[0] - terms[1] + terms[2] - terms[3] + terms[4]
+                size = float(sum(abs(t) for t in terms))
+                error = abs(float(out[i] - exact))
+                assert error <= (8 * (i + 1) + 16) * ULP / 2 * size, (x, i, error)
 
 
 def test_boundary_values():

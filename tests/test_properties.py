@@ -18,7 +18,8 @@ from hypothesis import strategies as st
 from bounds import EPS
 
 from bladestrike import Beam, response_series, rotating_solution, strike_many
-from bladestrike.modes import mode_shapes
+from bladestrike.kernels.modes import eval_phi_at
+from bladestrike.modes import mode_table
 
 beams = st.builds(
     Beam,
@@ -45,7 +46,11 @@ def test_restitution_momentum_and_energy(beam, n, gamma, direction, where, log_m
     qdot0 = rng.normal(scale=0.1, size=n)
     state = np.array([[np.zeros(n), qdot0]])
     r = strike_many(sol, a, m, e, vm, state=state, modal=True)
-    phi = mode_shapes(n, np.array([where]))[0, :, 0]
+    # The identities hold for the eigenfunction values the kernel used at the impact point
+    # (eval_phi_at's recurrence, within a few (i + 1) u of mode_shapes' direct evaluation:
+    # tests/test_modes.py); these bounds allow round-off of the impact, not of phi.
+    phi = np.empty(n)
+    eval_phi_at(mode_table(n), where, phi)
     rigid = omega * (beam.hub_radius + a) if direction == "chordwise" else 0.0
     vb = rigid + phi @ qdot0
     qdot = sol.vectors @ r["modal"][0, 1]                      # qdot+ = V etadot0

@@ -18,7 +18,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .kernels.rest import fill_rest_nodes, node_columns
+from .kernels.rest import fill_rest_nodes, node_columns, used_nodes
 from .modes import mode_table
 
 #: Intervals K of a location table over the span: nodes at a / L = j / K.
@@ -83,14 +83,8 @@ def location_table(solution, spec, coef, window, rtol, want, xi, peak_tables, on
                 _tables.popitem(last=False)
         _tables.move_to_end(key)
         beta, peaks, filled = entry
-        # The nodes j, j + 1 of each strike's interval and the four m - 1 .. m + 2 around
-        # it, m = j kept in 1..K - 2 (kernels.rest.rest_peak).
-        left = np.minimum(INTERVALS - 1, (xi * INTERVALS).astype(np.int64))
-        middle = np.clip(left, 1, INTERVALS - 2)
         used = np.zeros(INTERVALS + 1, dtype=bool)
-        used[left + 1] = True
-        for shift in range(-1, 3):
-            used[middle + shift] = True
+        used_nodes(xi, used)
         for w in range(2):
             if not want[w]:
                 continue

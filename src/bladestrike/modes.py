@@ -16,16 +16,19 @@ where only decaying exponentials appear, and every bracket vanishes at the root,
 phi(0) = 0 exactly. Normalisation: integral_0^1 phi_i phi_j dxi = delta_ij, so
 phi_i(1) = 2 (-1)^(i+1).
 
-Arrays: a mode table is float64 of shape (4, n) holding rows (b, sigma, A, exp(-b)).
+Arrays: a mode table is float64 of shape (5, n) holding rows (b, sigma, A, exp(-b), delta)
+with delta = b - (2 i + 1) pi / 2 (0-based i) to the nearest double, which the values at
+one point start from (:mod:`bladestrike.kernels.modes`).
 Derivatives are with respect to xi; divide the k-th by L^k for d/dx.
 """
 
 import functools
 import math
+from fractions import Fraction
 
 import numpy as np
 
-from .kernels.modes import eval_modes
+from .kernels.modes import HALF_PI, eval_modes
 
 
 def _frequency_equation(x):
@@ -84,17 +87,21 @@ def _mode_table(n):
     s = np.sin(b)
     den = 1.0 - e * e + 2.0 * s * e
     sigma = (1.0 + e * e + 2.0 * c * e) / den
-    table = np.empty((4, n))
+    table = np.empty((5, n))
     table[0] = b
     table[1] = sigma
     table[2] = (s - c - e) / den
     table[3] = e
+    # b - (2 i + 1) HALF_PI in exact rational arithmetic, then rounded once.
+    half = Fraction(HALF_PI)
+    table[4] = [float(Fraction(float(x)) - (2 * i + 1) * half) for i, x in enumerate(b)]
     table.setflags(write=False)
     return table
 
 
 def mode_table(n):
-    """Coefficients (b, sigma, A, exp(-b)) of the stable eigenfunction form, shape (4, n)."""
+    """Coefficients (b, sigma, A, exp(-b), delta) of the stable eigenfunction form, shape
+    (5, n)."""
     return _mode_table(int(n))
 
 

@@ -77,11 +77,13 @@ def _column(name, value, count, check):
     if arr.ndim > 1:
         raise ValueError(f"{name} must be a scalar or a 1-d array")
     arr = np.broadcast_to(arr, (count,))
-    if count and not np.isfinite(arr).all():
-        check(name, float(arr[~np.isfinite(arr)][0]))
     if count:
-        check(name, float(arr.min()))
-        check(name, float(arr.max()))
+        # min and max propagate NaN: two passes find any non-finite value too.
+        low, high = float(arr.min()), float(arr.max())
+        if not (np.isfinite(low) and np.isfinite(high)):
+            check(name, float(arr[~np.isfinite(arr)][0]))
+        check(name, low)
+        check(name, high)
     return arr
 
 

@@ -51,7 +51,7 @@ def system_arrays(beam, n, direction):
     Returns
     -------
     tuple
-        (mats (2, n, n), load (n,), coef (2, n), cinv (n, n), table (4, n), model), and
+        (mats (2, n, n), load (n,), coef (2, n), cinv (n, n), table (5, n), model), and
         the static load norm sqrt(g^T A0^-1 g) [kg^1/2 m] (the energy norm of the static
         response per unit omega_dot at rest).
     """

@@ -124,11 +124,14 @@ def write_chunk(store, tables, index):
     # No dictionary encoding: every value of a Monte Carlo column is distinct, so the
     # dictionary attempt only costs time (it made writing 3.5x slower) and space. Snappy
     # writes about 1.6x faster than zstd for 4 % larger files of these random doubles.
+    # Column statistics (min, max) only for strike_id (the row or realization), which a
+    # reader's filter can use to skip chunks: computing them for every column cost a fifth
+    # of the writing (65,536 bench rows: 238 against 185 ns a row, best of 15).
     table, per = tables
-    options = {"compression": "snappy", "use_dictionary": False}
-    if per is not None:
-        store.write_table(per, chunk_name_strikes(index), **options)
-    store.write_table(table, chunk_name(index), **options)
+    for t, name in ((per, chunk_name_strikes(index)), (table, chunk_name(index))):
+        if t is not None:
+            store.write_table(t, name, compression="snappy", use_dictionary=False,
+                              write_statistics=["strike_id"])
     _test_pause(index)
     return table.num_rows
 

@@ -102,7 +102,7 @@ def setup_strikes(lo, hi, model, vectors, mass_matrix, table, strikes, state, p,
         M-orthonormal rotating modes V.
     mass_matrix : ndarray, shape (n, n)
         Modal mass matrix M [kg].
-    table : ndarray, shape (4, n)
+    table : ndarray, shape (5, n)
         Eigenfunction table (:func:`bladestrike.modes.mode_table`).
     strikes : ndarray, shape (STRIKE_ROWS, N)
     state : ndarray, shape (S, 2, n)

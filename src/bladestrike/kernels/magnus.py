@@ -323,7 +323,7 @@ def profile_strikes(lo, hi, system, header, pieces, control, want, strikes, time
     lo, hi : int
         The strikes computed.
     system : tuple
-        (mats (2, n, n), load (n,), coef (2, n), cinv (n, n) = C^-1, table (4, n) the
+        (mats (2, n, n), load (n,), coef (2, n), cinv (n, n) = C^-1, table (5, n) the
         eigenfunction table, model (MODEL_SIZE,) with the hub radius, length and rigid
         factor (its speed field is not read: the speed is the profile's)).
     header, pieces : ndarray

@@ -1,12 +1,31 @@
 """Numba kernels of the cantilever eigenfunctions: values and xi-derivatives from a mode table.
 
-The stable form and the mode table (float64, shape (4, n): rows b, sigma, A, exp(-b)) are
-described in :mod:`bladestrike.modes`, which builds the table; positions are xi = x / L.
+The stable form and the mode table (float64, shape (5, n): rows b, sigma, A, exp(-b) and
+delta = b - (2 i + 1) HALF_PI) are described in :mod:`bladestrike.modes`, which builds the
+table; positions are xi = x / L.
+
+:func:`eval_modes` evaluates every mode with its own exponential, cosine and sine. The
+values at one point (:func:`eval_phi_at`, a strike's impulse direction) take them for the
+modes i >= 1 from three of them: with h = HALF_PI xi, the roots are b_i = (2 i + 1) HALF_PI
++ delta_i (|delta_i| <= 0.0184 for i >= 1, and falling like 2 exp(-b_i)), so
+
+    exp(-b_i xi) = exp(-h)^(2 i + 1) exp(-delta_i xi),
+    exp(i b_i xi) = exp(i h)^(2 i + 1) exp(i delta_i xi),
+
+the powers by one multiplication a mode and the small factors by their Taylor series
+(truncation below 3e-19 for |delta_i xi| <= 0.0184: terms to t^6 for cos, t^7 for sin and
+exp). Each multiplication rounds by a few units of the last place u, so mode i is within
+about 4 (i + 1) u of the formula evaluated exactly (measured against 50-digit arithmetic
+for 200 modes, tests/test_modes.py), against about 2 b_i u ~ 6 (i + 1) u from rounding
+the argument b_i xi of the direct evaluation.
 """
 
 import math
 
 from .._jit import inline_kernel, kernel
+
+#: pi / 2 as the recurrence of eval_phi_at uses it (the table's delta_i is relative to it).
+HALF_PI = math.pi / 2.0
 
 
 @inline_kernel
@@ -30,7 +49,7 @@ def eval_modes(table, xi, out):
 
     Parameters
     ----------
-    table : ndarray, shape (4, n)
+    table : ndarray, shape (5, n)
         Mode table from :func:`bladestrike.modes.mode_table`.
     xi : ndarray, shape (m,)
         Positions x / L in [0, 1].
@@ -49,11 +68,42 @@ def eval_modes(table, xi, out):
 
 
 @inline_kernel
+def _phi_value(table, i, decay, c, s):
+    # phi_i from decay = exp(-b xi), c = cos(b xi), s = sin(b xi) (as _mode_terms).
+    ae = table[2, i] * table[3, i]
+    return (ae / decay - ae * decay) + (decay - c) + table[1, i] * s
+
+
+@inline_kernel
 def eval_phi_at(table, xi, out):
-    """Eigenfunction values phi_i(xi) at one position, written into ``out`` (n,)."""
-    for i in range(table.shape[1]):
-        odd, _, decay, c, s = _mode_terms(table, i, xi)
-        out[i] = odd + (decay - c) + table[1, i] * s
+    """Eigenfunction values phi_i(xi) at one position, written into ``out`` (n,): mode 0
+    directly, the others by the recurrence of the module docstring."""
+    n = table.shape[1]
+    _, _, decay, c, s = _mode_terms(table, 0, xi)
+    out[0] = _phi_value(table, 0, decay, c, s)
+    if n < 2:
+        return
+    h = HALF_PI * xi
+    r = math.exp(-h)
+    gr = math.cos(h)
+    gi = math.sin(h)
+    r2 = r * r                      # exp(-2 h) and exp(2 i h): the step from mode to mode
+    g2r = gr * gr - gi * gi
+    g2i = 2.0 * gr * gi
+    power = r * r2                  # exp(-3 h) and exp(3 i h): mode 1
+    pr = gr * g2r - gi * g2i
+    pi = gr * g2i + gi * g2r
+    for i in range(1, n):
+        if i > 1:
+            power *= r2
+            pr, pi = pr * g2r - pi * g2i, pr * g2i + pi * g2r
+        t = table[4, i] * xi
+        t2 = t * t
+        ct = 1.0 - t2 * (1.0 / 2.0 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0)))
+        st = t * (1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0))))
+        et = 1.0 - t * (1.0 - t * (1.0 / 2.0 - t * (1.0 / 6.0 - t * (
+            1.0 / 24.0 - t * (1.0 / 120.0 - t * (1.0 / 720.0 - t * (1.0 / 5040.0)))))))
+        out[i] = _phi_value(table, i, power * et, pr * ct - pi * st, pr * st + pi * ct)
 
 
 @inline_kernel

@@ -55,6 +55,21 @@ def node_columns(n):
 
 
 @kernel
+def used_nodes(xi, used):
+    """Mark in ``used`` (bool, shape (K + 1,)) the nodes that :func:`rest_peak` reads for
+    strikes at the locations ``xi`` (a / L in [0, 1]): j, j + 1 of each one's interval
+    [x_j, x_(j+1)] and m - 1 .. m + 2, m = j kept in 1..K - 2."""
+    intervals = used.shape[0] - 1
+    for i in range(xi.shape[0]):
+        j = min(intervals - 1, max(0, int(xi[i] * intervals)))
+        m = min(intervals - 2, max(1, j))
+        used[j] = True
+        used[j + 1] = True
+        for shift in range(-1, 3):
+            used[m + shift] = True
+
+
+@kernel
 def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rtol, want,
                     beta, peaks, tables):
     """The location table's nodes ``nodes[lo:hi]`` for the outputs in ``want``.
@@ -71,7 +86,7 @@ def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rt
         Output coefficients: tip deflection, root moment.
     vectors : ndarray, shape (n, n)
         M-orthonormal rotating modes V.
-    table : ndarray, shape (4, n)
+    table : ndarray, shape (5, n)
         Eigenfunction table (:func:`bladestrike.modes.mode_table`).
     duration : float
         Window after impact [s].

@@ -324,7 +324,7 @@ def _arrive(model, follow, vectors, table, strikes, i, q, t, p, particles, modal
     the point's rigid motion, the end of its following (the hub's rotation through
     ``follow``'s angle), and its per-strike row (beam velocity at arrival, no contact yet).
     ``model``, ``follow``, ``strikes``, ``per_strike`` as :func:`sequence_realizations`;
-    ``vectors`` (n, n) V and ``table`` (4, n) its eigenfunction table; ``modal`` holds the
+    ``vectors`` (n, n) V and ``table`` (5, n) its eigenfunction table; ``modal`` holds the
     state at t (row MODAL_PHI is written).
     """
     omega = model[MODEL_OMEGA]
@@ -653,7 +653,7 @@ def sequence_realizations(lo, hi, model, impact, follow, modes, strikes, starts,
         after its first impact, the largest number of contacts per particle.
     modes : tuple
         (vectors, table, spec, coef): the M-orthonormal rotating modes V (n, n), the
-        eigenfunction table (4, n) (:func:`bladestrike.modes.mode_table`), the modal
+        eigenfunction table (5, n) (:func:`bladestrike.modes.mode_table`), the modal
         spectrum (3, n) (:func:`bladestrike.kernels.free.spectrum`) and the output
         coefficients (2, n): tip deflection, root moment.
     strikes : ndarray, shape (SEQUENCE_STRIKE_ROWS, S)
