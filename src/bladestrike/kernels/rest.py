@@ -139,16 +139,16 @@ def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rt
 
 
 @inline_kernel
-def _polished(spec, b, node, shift, duration, floats):
-    # |y| and its time after Newton on y' = 0 from ``shift`` [s] after a node's time, for
-    # y = sum_k b_k g_k; ``node``: that node's row of the table's peaks. The node's
-    # phasors, moved on by the shift without a sine or cosine where it is short, give the
-    # amplitudes at the start.
+def _polished(spec, b, peaks, node, shift, duration, floats):
+    # |y| and its time after Newton on y' = 0 from ``shift`` [s] after the time of the
+    # table's node ``node``, for y = sum_k b_k g_k; ``peaks``: the table's peaks. The
+    # node's phasors, moved on by the shift without a sine or cosine where it is short,
+    # give the amplitudes at the start.
     n = spec.shape[1]
-    start = node[NODE_TIME] + shift
+    start = peaks[node, NODE_TIME] + shift
     for k in range(n):
         floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(
-            0.0, b[k], node[NODE_PHASOR + k], node[NODE_PHASOR + n + k])
+            0.0, b[k], peaks[node, NODE_PHASOR + k], peaks[node, NODE_PHASOR + n + k])
     _advance(spec, floats, shift, spec[0, n - 1])
     y, _, _, t, _ = _polish(spec, floats, 0.0, -start, duration - start, spec[0, n - 1])
     return abs(y), start + t
@@ -232,16 +232,21 @@ def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
                      + (u + 1.0) * u * (u - 1.0) / 6.0 * tp)
         else:
             start = (1.0 - t) * t0 + t * t1
-        near = j + int(t > 0.5)
-        best, when = _polished(spec, b, peaks[near], start - peaks[near, NODE_TIME],
-                               duration, floats)
+        first = j + int(t > 0.5)
+        last = first
+        shift = start - peaks[first, NODE_TIME]
     else:
         # Two peaks: the strike's maximum is the larger of them, most likely, even where
         # the smaller one would be certified.
-        best, when = _polished(spec, b, peaks[j], 0.0, duration, floats)
-        other, at = _polished(spec, b, peaks[j + 1], 0.0, duration, floats)
-        if other > best:
-            best = other
+        first = j
+        last = j + 1
+        shift = 0.0
+    best = -1.0
+    when = 0.0
+    for node in range(first, last + 1):   # one call site: _polished is inlined once
+        value, at = _polished(spec, b, peaks, node, shift, duration, floats)
+        if value > best:
+            best = value
             when = at
     if bound > best * (1.0 + rtol) + noise:
         return False, 0.0, 0.0
