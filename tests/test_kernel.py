@@ -1,5 +1,7 @@
 """The closed-form kernel against solve_ivp and against dense oversampled evaluation."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -177,6 +179,30 @@ def test_batch_equals_single_strikes_and_is_thread_independent(paper_solution):
         one = strike(paper_solution, a[i], m[i], e[i])
         assert one.max_tip_deflection == batch["max_tip_deflection"][i]
         assert one.impulse == batch["impulse"][i]
+
+
+def _impulses_in_child(locations):
+    # In a forked child: a batch large enough for two threads (kernels.batch
+    # STRIKES_PER_BLOCK = 64 strikes a range at least).
+    return strike_many(rotating_solution(PAPER_BEAM, 7, 5.0), locations, 0.1, 0.5)["impulse"]
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="the platform does not fork")
+def test_a_forked_child_runs_batches_on_threads_of_its_own(paper_solution):
+    # strike_many keeps a thread pool for the process; a child forked after it started
+    # has the pool's record but not its threads, and must start its own (a pool without
+    # threads would never run a range: the child would hang, caught by the timeout).
+    import multiprocessing
+
+    import numba
+
+    if numba.get_num_threads() < 2:
+        pytest.skip("one numba thread: no pool")
+    a = np.linspace(0.5, 5.0, 512)
+    expected = strike_many(paper_solution, a, 0.1, 0.5)["impulse"]     # the pool now exists
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        got = pool.apply_async(_impulses_in_child, (a,)).get(timeout=300)
+    assert np.array_equal(got, expected)
 
 
 def test_peaks_not_asked_for_are_not_computed(paper_solution):

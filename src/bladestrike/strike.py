@@ -64,7 +64,8 @@ _kept = threading.local()
 #: the parent's workers do not exist there).
 _pools = {}
 _pools_lock = threading.Lock()
-os.register_at_fork(after_in_child=_pools.clear)
+if hasattr(os, "register_at_fork"):      # not on Windows, which does not fork
+    os.register_at_fork(after_in_child=_pools.clear)
 
 
 class LinearValidityWarning(UserWarning):

@@ -15,8 +15,8 @@ modes i >= 1 from three of them: with h = HALF_PI xi, the roots are b_i = (2 i +
 the powers by one multiplication a mode and the small factors by their Taylor series
 (truncation below 3e-19 for |delta_i xi| <= 0.0184: terms to t^6 for cos, t^7 for sin and
 exp). Each multiplication rounds by a few units of the last place u, so mode i is within
-about 4 (i + 1) u of the formula evaluated exactly (measured against 50-digit arithmetic
-for 200 modes, tests/test_modes.py), against about 2 b_i u ~ 6 (i + 1) u from rounding
+about 4 (i + 1) u of the formula evaluated exactly (measured against 40-digit arithmetic
+for 200 modes; tests/test_modes.py holds the bound (8 (i + 1) + 16) u), against about 2 b_i u ~ 6 (i + 1) u from rounding
 the argument b_i xi of the direct evaluation.
 """
 
@@ -90,20 +90,20 @@ def eval_phi_at(table, xi, out):
     r2 = r * r                      # exp(-2 h) and exp(2 i h): the step from mode to mode
     g2r = gr * gr - gi * gi
     g2i = 2.0 * gr * gi
-    power = r * r2                  # exp(-3 h) and exp(3 i h): mode 1
-    pr = gr * g2r - gi * g2i
-    pi = gr * g2i + gi * g2r
+    power = r * r2                  # exp(-3 h) and exp(3 i h) = wr + i wi: mode 1
+    wr = gr * g2r - gi * g2i
+    wi = gr * g2i + gi * g2r
     for i in range(1, n):
         if i > 1:
             power *= r2
-            pr, pi = pr * g2r - pi * g2i, pr * g2i + pi * g2r
+            wr, wi = wr * g2r - wi * g2i, wr * g2i + wi * g2r
         t = table[4, i] * xi
         t2 = t * t
         ct = 1.0 - t2 * (1.0 / 2.0 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0)))
         st = t * (1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0))))
         et = 1.0 - t * (1.0 - t * (1.0 / 2.0 - t * (1.0 / 6.0 - t * (
             1.0 / 24.0 - t * (1.0 / 120.0 - t * (1.0 / 720.0 - t * (1.0 / 5040.0)))))))
-        out[i] = _phi_value(table, i, power * et, pr * ct - pi * st, pr * st + pi * ct)
+        out[i] = _phi_value(table, i, power * et, wr * ct - wi * st, wr * st + wi * ct)
 
 
 @inline_kernel
