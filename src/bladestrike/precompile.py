@@ -25,12 +25,18 @@ PARTS = IMPACT_MODELS + ("sequence", "series", "spanwise")
 
 
 def _strike(model):
-    from .strike import strike
+    from .location_table import MIN_STRIKES
+    from .strike import strike, strike_many
 
     sol = rotating_solution(PAPER_BEAM, 3, 5.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = strike(sol, 4.0, 0.1, 0.5, window=0.1, impact=model)
+        if model == "restitution":
+            # A campaign's chunk: its maxima come from a location table, whose kernels
+            # compile with the first such batch.
+            strike_many(sol, np.linspace(0.0, sol.beam.length, MIN_STRIKES), 0.1, 0.5,
+                        window=0.1)
     return r
 
 
