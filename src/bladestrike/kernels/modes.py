@@ -29,18 +29,30 @@ HALF_PI = math.pi / 2.0
 
 
 @inline_kernel
-def _mode_terms(table, i, xi):
-    # The pieces of mode i at xi: (grow - mirror, grow + mirror, decay, cos, sin) with
-    # grow = A exp(b (xi - 1)), mirror = A exp(-b (1 + xi)), decay = exp(-b xi). One
-    # exponential serves all three: grow = A E / decay, mirror = A E decay, E = exp(-b)
-    # (no underflow for b < 700, i.e. beyond MAX_MODES).
-    b = table[0, i]
-    z = b * xi
-    decay = math.exp(-z)
+def _hyperbolic(table, i, decay):
+    # (grow - mirror, grow + mirror) of mode i from decay = exp(-b xi): grow = A exp(b (xi
+    # - 1)) = A E / decay and mirror = A exp(-b (1 + xi)) = A E decay, E = exp(-b) (no
+    # underflow for b < 700, i.e. beyond MAX_MODES).
     ae = table[2, i] * table[3, i]
     grow = ae / decay
     mirror = ae * decay
-    return grow - mirror, grow + mirror, decay, math.cos(z), math.sin(z)
+    return grow - mirror, grow + mirror
+
+
+@inline_kernel
+def _mode_terms(table, i, xi):
+    # The pieces of mode i at xi: (grow - mirror, grow + mirror, decay, cos, sin), decay =
+    # exp(-b xi): one exponential serves all three.
+    z = table[0, i] * xi
+    decay = math.exp(-z)
+    odd, even = _hyperbolic(table, i, decay)
+    return odd, even, decay, math.cos(z), math.sin(z)
+
+
+@inline_kernel
+def _phi(table, i, odd, decay, c, s):
+    # phi_i from the pieces of _mode_terms.
+    return odd + (decay - c) + table[1, i] * s
 
 
 @kernel
@@ -62,16 +74,9 @@ def eval_modes(table, xi, out):
         sigma = table[1, i]
         for j in range(xi.shape[0]):
             odd, even, decay, c, s = _mode_terms(table, i, xi[j])
-            out[0, i, j] = odd + (decay - c) + sigma * s
+            out[0, i, j] = _phi(table, i, odd, decay, c, s)
             out[1, i, j] = b * (even - decay + s + sigma * c)
             out[2, i, j] = b * b * (odd + decay + c - sigma * s)
-
-
-@inline_kernel
-def _phi_value(table, i, decay, c, s):
-    # phi_i from decay = exp(-b xi), c = cos(b xi), s = sin(b xi) (as _mode_terms).
-    ae = table[2, i] * table[3, i]
-    return (ae / decay - ae * decay) + (decay - c) + table[1, i] * s
 
 
 @inline_kernel
@@ -79,8 +84,8 @@ def eval_phi_at(table, xi, out):
     """Eigenfunction values phi_i(xi) at one position, written into ``out`` (n,): mode 0
     directly, the others by the recurrence of the module docstring."""
     n = table.shape[1]
-    _, _, decay, c, s = _mode_terms(table, 0, xi)
-    out[0] = _phi_value(table, 0, decay, c, s)
+    odd, _, decay, c, s = _mode_terms(table, 0, xi)
+    out[0] = _phi(table, 0, odd, decay, c, s)
     if n < 2:
         return
     h = HALF_PI * xi
@@ -103,7 +108,9 @@ def eval_phi_at(table, xi, out):
         st = t * (1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0))))
         et = 1.0 - t * (1.0 - t * (1.0 / 2.0 - t * (1.0 / 6.0 - t * (
             1.0 / 24.0 - t * (1.0 / 120.0 - t * (1.0 / 720.0 - t * (1.0 / 5040.0)))))))
-        out[i] = _phi_value(table, i, power * et, wr * ct - wi * st, wr * st + wi * ct)
+        decay = power * et
+        odd, _ = _hyperbolic(table, i, decay)
+        out[i] = _phi(table, i, odd, decay, wr * ct - wi * st, wr * st + wi * ct)
 
 
 @inline_kernel

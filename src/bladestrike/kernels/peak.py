@@ -489,6 +489,9 @@ def _polish(spec, floats, t, lo, hi, fastest):
     return y, yp, ypp, t, evaluations
 
 
+#: The same Newton inlined into its caller: the location table's path (kernels.rest) calls
+#: it once a strike, where a call's reference counts cost as much as the step; the full
+#: search keeps the one compiled copy above, which bounds its compilation time.
 _polish_inline = inline_kernel(_polish.py_func)
 
 

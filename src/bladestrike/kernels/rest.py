@@ -54,6 +54,14 @@ def node_columns(n):
     return NODE_PHASOR + 2 * n
 
 
+@inline_kernel
+def _nodes(u, intervals):
+    # For u = x K: the interval j of x, [x_j, x_(j+1)], and the middle m of the four nodes
+    # m - 1 .. m + 2 around it (m = j kept in 1..K - 2): the nodes rest_peak reads.
+    j = min(intervals - 1, max(0, int(u)))
+    return j, min(intervals - 2, max(1, j))
+
+
 @kernel
 def used_nodes(xi, used):
     """Mark in ``used`` (bool, shape (K + 1,)) the nodes that :func:`rest_peak` reads for
@@ -61,8 +69,7 @@ def used_nodes(xi, used):
     [x_j, x_(j+1)] and m - 1 .. m + 2, m = j kept in 1..K - 2."""
     intervals = used.shape[0] - 1
     for i in range(xi.shape[0]):
-        j = min(intervals - 1, max(0, int(xi[i] * intervals)))
-        m = min(intervals - 2, max(1, j))
+        j, m = _nodes(xi[i] * intervals, intervals)
         used[j] = True
         used[j + 1] = True
         for shift in range(-1, 3):
@@ -189,7 +196,7 @@ def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
     n = spec.shape[1]
     intervals = beta.shape[0] - 1
     u = x * intervals
-    j = min(intervals - 1, max(0, int(u)))
+    j, m = _nodes(u, intervals)
     t = u - j
     vb = 0.0
     vv = 0.0
@@ -221,7 +228,6 @@ def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
         # around x (within round-off of the strike's peak time, where Newton has converged
         # at once) when they hold that peak too, else from the two nodes' times; it
         # reaches the start from the nearer node.
-        m = min(intervals - 2, max(1, j))
         u = u - m
         tm = peaks[m - 1, NODE_TIME]
         tp = peaks[m + 2, NODE_TIME]
