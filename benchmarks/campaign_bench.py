@@ -6,12 +6,12 @@ Prints, measured in this one run on this machine:
   (a new process, kernels loaded from the warm numba cache), strikes/s;
 * the same strikes by the engine's kernel in this process (impact + certified peak
   search, no I/O; its first call, which fills the location table of
-  :mod:`bladestrike.location_table` as a campaign's first chunk does, and its second),
+  :mod:`bladestrike.strikes.location_table` as a campaign's first chunk does, and its second),
   by a plain numpy implementation (impact in numpy; tip deflection on a dense grid of 12
   samples per period of the fastest mode, parabolic refinement of the best
   sample) and by scipy solve_ivp (DOP853, rtol 1e-9, on the same n-mode equations, maxima
   from its dense output), each with its strikes/s and its maximum relative error in
-  max_tip_deflection against the reference of :func:`bladestrike.bench.reference_peaks`
+  max_tip_deflection against the reference of :func:`bladestrike.commands.bench.reference_peaks`
   (64 samples per fastest period, then Newton in every interval that could hold the max).
   The numpy and solve_ivp pieces are those of ``bladestrike bench``.
 
@@ -29,10 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bladestrike import location_table, rotating_solution, strike_many
-from bladestrike.bench import ivp_peaks, numpy_baseline, reference_peaks
-from bladestrike.sampling import draw
-from bladestrike.scene import load_scene
+from bladestrike.strikes import location_table
+from bladestrike import rotating_solution, strike_many
+from bladestrike.commands.bench import ivp_peaks, numpy_baseline, reference_peaks
+from bladestrike.scene.sampling import draw
+from bladestrike.scene.parsing import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "campaigns" / "bench.toml"
@@ -66,7 +67,7 @@ def main():
     p = draw(scene.distributions, scene.seed, 0, args.numpy)
     sol = rotating_solution(scene.beam, scene.modes, p["omega"][0], scene.direction)
     strike_many(sol, p["location"][:10], p["mass"][:10], p["restitution"][:10], peaks=("tip",))
-    # Twice: the first call also fills the location table (bladestrike.location_table), as
+    # Twice: the first call also fills the location table (bladestrike.strikes.location_table), as
     # a campaign's first chunk does; the second is the rate of every later chunk.
     times = []
     for _ in range(2):

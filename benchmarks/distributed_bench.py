@@ -23,7 +23,7 @@ import numba
 from dask.distributed import Client, LocalCluster
 
 from bladestrike.campaign import run_campaign
-from bladestrike.scene import load_scene
+from bladestrike.scene.parsing import load_scene
 
 SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "bench.toml"
 

@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 
 from bladestrike import PAPER_BEAM, LinearValidityWarning, rotating_solution, strike
-from bladestrike.impact_model import ImpactModel
+from bladestrike.model.impact import ImpactModel
 
 MODES = (3, 5, 7, 10, 20, 40, 80)
 MODELS = (("restitution", ImpactModel("restitution"), 1.0),

@@ -5,13 +5,13 @@ Every stage is run on its own, over the same strikes, on one thread, and timed i
 them alike; median of ``--repeats`` rounds); the table gives microseconds per strike and
 each stage's share of their sum:
 
-* sampling: :func:`bladestrike.sampling.draw` of the strike parameters;
+* sampling: :func:`bladestrike.scene.sampling.draw` of the strike parameters;
 * setup, impact: the kernels :func:`bladestrike.kernels.batch.setup_strikes` and
   :func:`bladestrike.kernels.restitution.restitution_strikes`;
 * finish without peaks: :func:`bladestrike.kernels.batch.finish_strikes` asked for no
   maximum (the vibration energy and the free response's initial conditions);
 * the tip maximum: ``finish_strikes`` asked for the tip maximum with the location table
-  (:mod:`bladestrike.location_table`, filled before the timing: a campaign fills it once,
+  (:mod:`bladestrike.strikes.location_table`, filled before the timing: a campaign fills it once,
   in its first chunk; its fill time is printed apart), less the row before; the strikes
   whose bound the table cannot certify take the full search inside it (their share is
   printed);
@@ -56,8 +56,9 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from bladestrike import location_table, rotating_solution, strike_many
-from bladestrike.bench import machine
+from bladestrike.strikes import location_table
+from bladestrike import rotating_solution, strike_many
+from bladestrike.commands.bench import machine
 from bladestrike.campaign import run_campaign
 from bladestrike.campaign.parquet import arrow_column, arrow_schema, chunk_table, write_chunk
 from bladestrike.campaign.rows import compute_rows
@@ -66,12 +67,13 @@ from bladestrike.campaign.store import Store
 from bladestrike.kernels import layouts, peak
 from bladestrike.kernels.batch import finish_strikes, setup_strikes
 from bladestrike.kernels.restitution import restitution_strikes
-from bladestrike.modes import mode_table
-from bladestrike.sampling import draw
-from bladestrike.scene import load_scene
+from bladestrike.model.modes import mode_table
+from bladestrike.scene.sampling import draw
+from bladestrike.scene.parsing import load_scene
 from bladestrike.kernels.peak import workspace
-from bladestrike.kernels.rest import rest_peak
-from bladestrike.strike import _model, on_threads, output_coefficients, solution_spectrum
+from bladestrike.kernels.location_table import rest_peak
+from bladestrike.strikes.free_response import model_array as _model, output_coefficients, solution_spectrum
+from bladestrike.strikes.threads import on_threads
 
 SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "bench.toml"
 

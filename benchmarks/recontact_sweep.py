@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from bladestrike import PAPER_BEAM, rotating_solution
-from bladestrike.impact_model import Recontact
-from bladestrike.strike import sequence_many
+from bladestrike.model.impact import Recontact
+from bladestrike.strikes.sequence import sequence_many
 
 
 def sweep(masses, restitution, follow, solution):

@@ -7,12 +7,12 @@ Every row is measured in this one run on this machine, against a baseline run be
   no I/O) on strikes of ``campaigns/bench.toml`` with one setting changed from the scene's
   (7 modes, 5 s window, omega = 5 rad/s, tip maximum, 2 threads);
 * strikes/s of the plain numpy baseline in the same configuration
-  (:func:`bladestrike.bench.numpy_baseline`: impact in numpy, the outputs on a grid of 12
+  (:func:`bladestrike.commands.bench.numpy_baseline`: impact in numpy, the outputs on a grid of 12
   samples per period of the fastest mode as BLAS products, parabola through the best
   sample; for the spanwise bending moment the same at every span station, for the impulse
-  alone :func:`bladestrike.bench.numpy_impact`), and their ratio;
+  alone :func:`bladestrike.commands.bench.numpy_impact`), and their ratio;
 * the maximum relative error of max_tip_deflection, of the engine and of the baseline,
-  against :func:`bladestrike.bench.reference_peaks` (numpy, direct sin/cos on 64 samples
+  against :func:`bladestrike.commands.bench.reference_peaks` (numpy, direct sin/cos on 64 samples
   per fastest period, fewer where its tables would pass REFERENCE_ENTRIES (said in the
   table), then Newton in every interval that could hold the maximum);
 * the peak search's fine grid (intervals of the window) and its work per strike
@@ -42,14 +42,15 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from bladestrike import location_table, rotating_solution, strike_many
-from bladestrike.bench import machine, numpy_baseline, numpy_impact, parabolic_max, \
-    reference_peaks
+from bladestrike.strikes import location_table
+from bladestrike import rotating_solution, strike_many
+from bladestrike.commands.bench import machine, numpy_baseline, numpy_impact, parabolic_max, reference_peaks
 from bladestrike.kernels import peak
-from bladestrike.sampling import draw
-from bladestrike.scene import load_scene
-from bladestrike.spanwise import station_coefficients
-from bladestrike.strike import sequence_many, solution_spectrum
+from bladestrike.scene.sampling import draw
+from bladestrike.scene.parsing import load_scene
+from bladestrike.strikes.spanwise import station_coefficients
+from bladestrike.strikes.sequence import sequence_many
+from bladestrike.strikes.free_response import solution_spectrum
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from campaign_bench import end_to_end  # noqa: E402  (bladestrike run, timed as a user runs it)
@@ -179,7 +180,7 @@ def reference_tip(sol, etadot, window):
 
 
 #: Fewest strikes of an engine run: the size of a batch that uses the location table
-#: (bladestrike.location_table), as every chunk of a campaign does.
+#: (bladestrike.strikes.location_table), as every chunk of a campaign does.
 TABLED = location_table.MIN_STRIKES
 
 

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from bladestrike.campaign.rows import compute_rows  # noqa: E402
-from bladestrike.scene import load_scene  # noqa: E402
+from bladestrike.scene.parsing import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -11,7 +11,7 @@ eps is the double-precision machine epsilon 2^-52 (the unit roundoff is eps / 2)
 import numpy as np
 
 from bladestrike.kernels.peak import ROUNDOFF_FACTOR
-from bladestrike.rotating import _REFINE_MIN
+from bladestrike.model.rotating import _REFINE_MIN
 
 EPS = np.finfo(float).eps
 
@@ -19,7 +19,7 @@ EPS = np.finfo(float).eps
 def refined_block(n, i):
     """Size of the last span in which mode i (0-based) of n is re-solved by the engine.
 
-    bladestrike.rotating.generalized_eigh solves all n, then re-solves the lowest n // 2,
+    bladestrike.model.rotating.generalized_eigh solves all n, then re-solves the lowest n // 2,
     n // 4, ... while the block has at least ``_REFINE_MIN`` vectors.
     """
     m, block = n, n
@@ -124,7 +124,7 @@ def magnus_error_bound(mats, profile, t0, t1, tol, scale, samples=2001):
     """Energy-norm error bound of the changing-speed integrator over [t0, t1].
 
     Its step control keeps the sum of the local error estimates of a segment below
-    tol * scale (bladestrike.kernels.magnus). A local error e then moves with the error
+    tol * scale (bladestrike.kernels.changing_speed). A local error e then moves with the error
     equation e'' + A(t) e = 0, whose energy E = e^T A e + |e'|^2 changes as dE/dt =
     e^T A' e <= mu(t) E, mu = 2 |omega omega_dot| rho(A^-1/2 A2 A^-1/2): its energy norm
     grows by at most exp(1/2 int mu dt). The integral is evaluated by the trapezoid rule

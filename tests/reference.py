@@ -22,7 +22,7 @@ Beside this file: tests/ivp_sequence.py (sequences of impacts, solve_ivp from ev
 event, built on the functions here), tests/fe_beam.py (an independent finite-element model
 of the rotating beam and its contact) and tests/bounds.py (the error bounds the tolerances
 are derived from). ``bladestrike bench`` keeps its own reference in the package
-(bladestrike.bench.reference_peaks, needed at run time); tests/test_bench.py holds it
+(bladestrike.commands.bench.reference_peaks, needed at run time); tests/test_bench.py holds it
 against :func:`dense_max_abs`.
 """
 

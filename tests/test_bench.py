@@ -15,8 +15,8 @@ import pytest
 from bounds import harmonic_rounding
 from reference import dense_max_abs
 
-from bladestrike.bench import reference_peaks
-from bladestrike.cli import main
+from bladestrike.commands.bench import reference_peaks
+from bladestrike.commands.cli import main
 
 
 @pytest.fixture(scope="module")

@@ -3,15 +3,8 @@
 import numpy as np
 import pytest
 
-from bladestrike.blade import (
-    TIP_TOLERANCE,
-    Blade,
-    StructuralTwistWarning,
-    blade_from_columns,
-    read_elastodyn,
-    read_table,
-)
-from bladestrike.shipped import shipped_scene
+from bladestrike.model.blade import TIP_TOLERANCE, Blade, StructuralTwistWarning, blade_from_columns, read_elastodyn, read_table
+from bladestrike.scene.shipped import shipped_scene
 from bounds import EPS
 
 #: The NREL 5-MW blade's ElastoDyn file as shipped (campaigns/blades/), and its length
@@ -164,8 +157,8 @@ def _scales(blade, n, direction, refine=1):
     # Sums of |terms| of every entry: sum_k |f_i f_j| |weight| on the nodes of the rule (the
     # scale against which the rounding of a Gauss sum is bounded), in the order of
     # tabulated_integrals' outputs.
-    from bladestrike.modes import mode_shapes
-    from bladestrike.quadrature import outboard_loads, span_nodes
+    from bladestrike.model.modes import mode_shapes
+    from bladestrike.model.quadrature import outboard_loads, span_nodes
 
     span, rho = blade.stations("span"), blade.stations("rho")
     L = blade.length
@@ -183,14 +176,14 @@ def _scales(blade, n, direction, refine=1):
 def _rounding_bound(scale, nodes, n):
     # A Gauss sum of N products rounds by <= N eps sum |terms|; each mode value is within
     # 4 eps b of exact per derivative (test_modes), 8 eps b_max allowed per product.
-    from bladestrike.modes import cantilever_roots
+    from bladestrike.model.modes import cantilever_roots
 
     return (nodes + 8 * cantilever_roots(n).max()) * EPS * scale
 
 
 def test_uniform_blade_through_the_table_equals_the_uniform_beam():
     from bladestrike import Beam
-    from bladestrike.quadrature import quadratures
+    from bladestrike.model.quadrature import quadratures
 
     beam = Beam(length=2.5, E=2e11, I=3e-7, rho=7.8, hub_radius=0.4)
     blade = Blade(2.5, (0.0, 2.5), (7.8, 7.8), (beam.EI, beam.EI), (beam.EI, beam.EI), 0.4)
@@ -211,7 +204,7 @@ def test_uniform_blade_through_the_table_equals_the_uniform_beam():
 
 @pytest.mark.parametrize("taper", [0.5, 0.95])
 def test_blade_integrals_unchanged_when_the_panels_are_doubled(taper):
-    from bladestrike.quadrature import tabulated_integrals
+    from bladestrike.model.quadrature import tabulated_integrals
 
     # A linear taper of mass and stiffness (to 1 - taper at the tip) on 3 uneven intervals,
     # and the NREL 5-MW blade's 48: the stated rule against twice its panels. Both are at
@@ -231,7 +224,7 @@ def test_blade_integrals_unchanged_when_the_panels_are_doubled(taper):
 
 
 def test_outboard_loads_exact_for_a_linear_mass():
-    from bladestrike.quadrature import outboard_loads
+    from bladestrike.model.quadrature import outboard_loads
 
     # rho = 2 - x / 2 on [0, 3] with stations at 0, 1, 3: A(x) = int_x^3 rho and
     # B(x) = int_x^3 rho s ds in closed form, at points in both intervals.
@@ -288,7 +281,7 @@ _INLINE = {"length": "3.0", "hub_radius": "0.5", "span": "[0.0, 1.0, 3.0]",
 
 
 def test_scene_with_inline_arrays_and_with_a_table_file(tmp_path):
-    from bladestrike.scene import load_scene, parse_scene
+    from bladestrike.scene.parsing import load_scene, parse_scene
 
     inline = parse_scene(_blade_scene(_INLINE))
     assert inline.beam == blade_from_columns(_columns(), 3.0, 0.5)
@@ -307,7 +300,7 @@ def test_scene_with_inline_arrays_and_with_a_table_file(tmp_path):
 
 
 def test_shipped_blade_scene_reads_its_elastodyn_file():
-    from bladestrike.scene import load_scene
+    from bladestrike.scene.parsing import load_scene
 
     with pytest.warns(StructuralTwistWarning):
         scene = load_scene(shipped_scene("blades", "nrel5mw.toml"))
@@ -326,7 +319,7 @@ def test_shipped_blade_scene_reads_its_elastodyn_file():
     ({"length": "3.0", "elastodyn": '"absent.dat"'}, r"\[beam\].elastodyn: cannot read"),
 ])
 def test_bad_blade_scenes_refused_naming_the_key(beam, match, tmp_path):
-    from bladestrike.scene import parse_scene
+    from bladestrike.scene.parsing import parse_scene
 
     with pytest.raises(ValueError, match=match):
         parse_scene(_blade_scene(beam), tmp_path)
@@ -334,7 +327,7 @@ def test_bad_blade_scenes_refused_naming_the_key(beam, match, tmp_path):
 
 # --- command line ------------------------------------------------------------------------
 def _run(capsys, *argv):
-    from bladestrike.cli import main
+    from bladestrike.commands.cli import main
 
     code = main(list(argv))
     out, err = capsys.readouterr()

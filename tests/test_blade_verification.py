@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from bladestrike import Blade, rotating_solution
-from bladestrike.blade import StructuralTwistWarning, read_elastodyn
+from bladestrike.model.blade import StructuralTwistWarning, read_elastodyn
 from fe_beam import FEBeam
 from test_blade import NREL5MW_HUB, NREL5MW_LENGTH, nrel5mw
 

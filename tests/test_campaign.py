@@ -26,11 +26,11 @@ from reference import cantilever_root_mp
 
 from bladestrike import Beam, rotating_solution, strike
 from bladestrike.campaign import read_campaign, run_campaign
-from bladestrike.cli import main
-from bladestrike.impact_model import ImpactModel
+from bladestrike.commands.cli import main
+from bladestrike.model.impact import ImpactModel
 from bladestrike.outputs import COLUMNS
-from bladestrike.sampling import draw
-from bladestrike.scene import load_scene, parse_scene
+from bladestrike.scene.sampling import draw
+from bladestrike.scene.parsing import load_scene, parse_scene
 
 INPUTS = ["strike_id", "time", "location", "mass", "restitution", "omega"]
 ALL_OUTPUTS = ["beam_velocity", "particle_velocity", "impulse", "energy", "max_tip_deflection",

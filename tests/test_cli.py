@@ -18,8 +18,8 @@ from reference import (
 )
 
 from bladestrike import PAPER_BEAM
-from bladestrike.cli import main
-from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
+from bladestrike.commands.cli import main
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 
 #: The paper's beam with its 7 modes (the CLI's defaults).
 N = 7

@@ -23,9 +23,9 @@ from reference import (
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.kernels.contact import contact_damping_ratio, kelvin_voigt_restitution
-from bladestrike.impact_model import ImpactModel
-from bladestrike.modes import mode_shapes
-from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
+from bladestrike.model.impact import ImpactModel
+from bladestrike.model.modes import mode_shapes
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 
 
 #: DOP853's relative tolerance in reference.contact_strike.
@@ -239,7 +239,7 @@ columns = ["impulse", "contact_duration", "max_tip_deflection"]
 
 def test_contact_campaign_rows_equal_single_strikes(tmp_path):
     from bladestrike.campaign import read_campaign, run_campaign
-    from bladestrike.scene import parse_scene
+    from bladestrike.scene.parsing import parse_scene
 
     scene = parse_scene(CONTACT_SCENE.format(
         restitution='{ dist = "uniform", low = 0.2, high = 1.0 }'))

@@ -19,10 +19,10 @@ from reference import (
 )
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.kernels.free import spectrum
+from bladestrike.kernels.free_response import spectrum
 from bladestrike.kernels.peak import peak_abs
-from bladestrike.modes import mode_shapes
-from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
+from bladestrike.model.modes import mode_shapes
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 
 #: DOP853's relative tolerance in the solve_ivp references of this file.
 IVP_RTOL = 1e-12
@@ -139,7 +139,7 @@ def test_damped_energy_decays_at_the_modal_rates(paper_solution):
     freq = sol.frequencies
     t = np.array([0.0, 0.4, 1.3])
     modal = np.stack([r.eta0, r.etadot0])
-    from bladestrike.strike import response_series
+    from bladestrike.strikes.free_response import response_series
     for k in range(3):
         coef = np.zeros((2, sol.n))
         coef[0, k] = 1.0

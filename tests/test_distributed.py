@@ -11,8 +11,8 @@ import time
 import pytest
 
 from bladestrike.campaign import read_campaign, run_campaign
-from bladestrike.cli import main
-from bladestrike.scene import parse_scene
+from bladestrike.commands.cli import main
+from bladestrike.scene.parsing import parse_scene
 
 distributed = pytest.importorskip("dask.distributed")
 

@@ -1,4 +1,4 @@
-"""Exposure: exceedance frequencies per hour and over an exposure (bladestrike.exposure),
+"""Exposure: exceedance frequencies per hour and over an exposure (bladestrike.scene.exposure),
 against scipy.stats' Poisson distribution and a simulation of Poisson strike arrivals."""
 
 import json
@@ -8,9 +8,9 @@ import pytest
 from scipy import stats
 
 from bladestrike.campaign import run_campaign
-from bladestrike.cli import main
-from bladestrike.exposure import Exposure, parse_exposure
-from bladestrike.scene import parse_scene
+from bladestrike.commands.cli import main
+from bladestrike.scene.exposure import Exposure, parse_exposure
+from bladestrike.scene.parsing import parse_scene
 from bounds import EPS
 from test_summary import SCENE
 

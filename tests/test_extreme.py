@@ -33,7 +33,7 @@ from reference import (
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 
-#: The kernel's default peak tolerance (bladestrike.strike.DEFAULT_PEAK_RTOL).
+#: The kernel's default peak tolerance (bladestrike.validation.DEFAULT_PEAK_RTOL).
 RTOL = 1e-6
 #: Unit beam: T = sqrt(rho L^4 / EI) = 1 s, so omega [rad/s] is gamma.
 UNIT = Beam(length=1.0, E=1.0, I=1.0, rho=1.0)
@@ -41,7 +41,7 @@ UNIT = Beam(length=1.0, E=1.0, I=1.0, rho=1.0)
 
 @functools.cache
 def _roots(n):
-    # b_i, i = 1..n, from mpmath (independent of bladestrike.modes).
+    # b_i, i = 1..n, from mpmath (independent of bladestrike.model.modes).
     return np.array([float(cantilever_root_mp(i)) for i in range(1, n + 1)])
 
 
@@ -361,7 +361,7 @@ def test_negative_hub_radius_refused_exactly_past_the_stability_boundary(directi
     from scipy.linalg import eigh
     from scipy.optimize import brentq
 
-    from bladestrike.quadrature import quadratures
+    from bladestrike.model.quadrature import quadratures
 
     n, omega = 7, 5.0
     q = quadratures(PAPER_BEAM, n)   # the modal matrices do not depend on the hub radius

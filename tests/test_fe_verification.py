@@ -25,7 +25,7 @@ from fe_beam import strike as fe_strike
 from reference import wall_damping_ratio
 
 from bladestrike import Beam, LinearValidityWarning, rotating_solution, strike
-from bladestrike.impact_model import ImpactModel
+from bladestrike.model.impact import ImpactModel
 
 
 def _modal(direction, hub, location, mass, e, k, vm, window, modes):

@@ -13,10 +13,10 @@ from scipy import stats
 
 from bladestrike import PAPER_BEAM, rotating_solution
 from bladestrike.campaign import read_campaign, read_strikes, run_campaign
-from bladestrike.cli import main
-from bladestrike.sampling import draw, draw_flock
-from bladestrike.scene import parse_scene
-from bladestrike.strike import sequence_many
+from bladestrike.commands.cli import main
+from bladestrike.scene.sampling import draw, draw_flock
+from bladestrike.scene.parsing import parse_scene
+from bladestrike.strikes.sequence import sequence_many
 
 COLUMNS = ["strikes", "contacts", "impulse", "particle_velocity", "max_tip_deflection",
            "time_of_max", "recontact_truncated", "energy"]
@@ -177,7 +177,7 @@ def test_bad_flock_scenes_are_refused(tmp_path, change, match, capsys):
 
 
 def test_summary_counts_realizations(flock_run, tmp_path):
-    from bladestrike.summary import campaign_summary, format_summary
+    from bladestrike.risk.summary import campaign_summary, format_summary
 
     scene, out, df, per = flock_run
     s = campaign_summary(out, ["max_tip_deflection=0.5"])

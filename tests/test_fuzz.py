@@ -25,10 +25,10 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from bladestrike import validation
-from bladestrike.cli import main
+from bladestrike.commands.cli import main
 from bladestrike.kernels.peak import GRID_PER_PERIOD
-from bladestrike.paper import compute_table, load_figure_scene
-from bladestrike.scene import parse_scene
+from bladestrike.commands.paper import compute_table, load_figure_scene
+from bladestrike.scene.parsing import parse_scene
 
 #: Examples per test. BLADESTRIKE_FUZZ=N explores N random (not derandomized) examples
 #: per test instead: how the defects fixed here were found.

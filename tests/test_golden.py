@@ -42,8 +42,8 @@ from bladestrike import strike_many
 from bladestrike.campaign import read_campaign, read_strikes, run_campaign
 from bladestrike.campaign.rows import _solution
 from bladestrike.kernels.peak import ROUNDOFF_FACTOR
-from bladestrike.scene import load_scene
-from bladestrike.strike import output_coefficients, solution_spectrum
+from bladestrike.scene.parsing import load_scene
+from bladestrike.strikes.free_response import output_coefficients, solution_spectrum
 from bladestrike.validation import DEFAULT_MODES, DEFAULT_PEAK_RTOL
 
 GOLDEN = Path(__file__).parent / "data" / "golden"

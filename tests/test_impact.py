@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.modes import mode_shapes
+from bladestrike.model.modes import mode_shapes
 from bounds import EPS
 from reference import mode_row, post_impact_state
 

@@ -110,7 +110,7 @@ def test_wheel_runs_paper_and_a_shipped_scene(tmp_path):
         "".join(f"{d}\n" for d in _dependency_dirs()))
 
     probe = ("import importlib.resources, bladestrike, numba, pyarrow\n"
-             "from bladestrike.shipped import shipped_scene\n"
+             "from bladestrike.scene.shipped import shipped_scene\n"
              "scenes = importlib.resources.files('bladestrike') / 'scenes'\n"
              "assert shipped_scene() == scenes, (shipped_scene(), scenes)\n"
              "print(bladestrike.__file__)\n"

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.kernels.free import spectrum
+from bladestrike.kernels.free_response import spectrum
 from bladestrike.kernels.peak import peak_abs
-from bladestrike.modes import mode_shapes
+from bladestrike.model.modes import mode_shapes
 from bounds import EPS, harmonic_rounding, peak_noise
 from reference import (
     dense_max_abs,
@@ -18,7 +18,7 @@ from reference import (
     post_impact_state,
 )
 
-from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 
 #: reference.integrate's relative tolerance (DOP853).
 IVP_RTOL = 1e-12
@@ -214,7 +214,7 @@ def test_peaks_not_asked_for_are_not_computed(paper_solution):
 def test_batched_series_equals_dense_numpy_closed_form(paper_solution):
     # The batched, parallel series kernel against a plain numpy evaluation of
     # eta(t) = eta0 cos(Omega t) + etadot0 / Omega sin(Omega t) for 5 strikes.
-    from bladestrike.strike import response_series
+    from bladestrike.strikes.free_response import response_series
 
     rng = np.random.default_rng(5)
     r = strike_many(paper_solution, rng.uniform(0, 5, 5), rng.uniform(0.01, 1, 5),

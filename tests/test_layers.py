@@ -1,5 +1,6 @@
-"""The house's layering: numba code only in the kernels package, which imports only itself
-and the jit policy; the output registry is the one source of column names."""
+"""The house's layering: one folder a layer, each importing only the layers below it, no
+import circle; numba code only in the kernels package, which imports only itself and the jit
+policy; the output registry is the one source of column names."""
 
 import ast
 import importlib
@@ -17,14 +18,33 @@ from bladestrike.outputs import COLUMNS, PROBABILITY_COLUMNS, STRIKE_COLUMNS, ma
 PACKAGE = Path(bladestrike.__file__).parent
 ROOT = Path(__file__).resolve().parents[1]
 
+#: The layers from the bottom: a module imports modules of lower layers and of its own
+#: folder only. The package's __init__ and __main__ are the front door above them all.
+LAYERS = (("_version", "_jit", "validation", "atomic"), ("kernels",), ("outputs",),
+          ("model",), ("strikes",), ("scene",), ("campaign",), ("risk",), ("commands",),
+          ("__init__", "__main__"))
+RANK = {part: rank for rank, parts in enumerate(LAYERS) for part in parts}
+
 
 def _modules(path, prefix):
     return [importlib.import_module(prefix + m.name)
             for m in pkgutil.iter_modules([str(path)]) if m.name != "__main__"]
 
 
+def _all_modules():
+    # Every module of the package (dotted name, file), subpackages' __init__ included.
+    found = [("bladestrike", PACKAGE / "__init__.py")]
+    for info in pkgutil.walk_packages([str(PACKAGE)], "bladestrike."):
+        if info.name.endswith("__main__"):
+            found.append((info.name, PACKAGE / "__main__.py"))
+            continue
+        path = PACKAGE.joinpath(*info.name.split(".")[1:])
+        found.append((info.name, path / "__init__.py" if info.ispkg else path.with_suffix(".py")))
+    return found
+
+
 def _imports(module):
-    # (level, dotted name) of every import statement in the module's source.
+    # (level, dotted name, imported names) of every import statement in the module's source.
     tree = ast.parse(Path(module.__file__).read_text())
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
@@ -32,6 +52,92 @@ def _imports(module):
         elif isinstance(node, ast.Import):
             for a in node.names:
                 yield 0, a.name, []
+
+
+def _package_imports(name, path):
+    # The bladestrike modules that the module ``name`` at ``path`` imports, anywhere in it
+    # (inside functions too), as dotted names; a name imported from a package counts as
+    # that package's submodule when it is one.
+    is_package = path.name == "__init__.py"
+    parts = name.split(".") if is_package else name.split(".")[:-1]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = parts[:len(parts) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if not target.startswith("bladestrike"):
+                continue
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                stem = PACKAGE.joinpath(*sub.split(".")[1:])
+                found.add(sub if stem.with_suffix(".py").exists() or stem.is_dir() else target)
+        elif isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.startswith("bladestrike"))
+    return found - {name}
+
+
+def _layer(name):
+    # The layer of a dotted module name: its first part below the package.
+    parts = name.split(".")
+    return RANK[parts[1] if len(parts) > 1 else "__init__"]
+
+
+@pytest.mark.parametrize("name, path", _all_modules(), ids=lambda v: str(v))
+def test_a_module_imports_only_lower_layers_and_its_own_folder(name, path):
+    mine = _layer(name)
+    folder = name.split(".")[1] if name.count(".") >= 1 else None
+    for target in _package_imports(name, path):
+        if target == "bladestrike":
+            assert name.split(".")[-1] in ("__init__", "__main__") or name == "bladestrike", \
+                f"{name} imports the package root (pulls in numba); import its module"
+            continue
+        theirs = _layer(target)
+        same_folder = folder is not None and target.split(".")[1] == folder
+        assert theirs < mine or (same_folder and RANK[folder] == mine), (name, target)
+
+
+def test_no_import_circle():
+    graph = {name: _package_imports(name, path) for name, path in _all_modules()}
+    # A package's __init__ re-exports its modules: an edge into a package means its
+    # __init__, which the graph holds under the package's name.
+    state = {}
+
+    def visit(node, trail):
+        state[node] = "open"
+        for nxt in graph.get(node, ()):
+            if state.get(nxt) == "open":
+                raise AssertionError(" -> ".join(trail[trail.index(nxt):] + [nxt]))
+            if nxt not in state:
+                visit(nxt, trail + [nxt])
+        state[node] = "done"
+
+    for node in graph:
+        if node not in state:
+            visit(node, [node])
+
+
+def test_the_version_has_a_module_of_its_own():
+    assert bladestrike.__version__ == importlib.import_module("bladestrike._version").__version__
+    pyproject = (ROOT / "pyproject.toml").read_text()
+    assert 'version = { attr = "bladestrike._version.__version__" }' in pyproject
+    readers = [name for name, path in _all_modules() if "__version__" in path.read_text()
+               and name not in ("bladestrike", "bladestrike._version")]
+    for name, path in _all_modules():
+        if name in readers:
+            assert "from .._version import __version__" in path.read_text() or \
+                "from ._version import __version__" in path.read_text(), name
+
+
+def test_the_top_level_and_each_folder_stay_small():
+    top = [m for m in pkgutil.iter_modules([str(PACKAGE)]) if not m.ispkg]
+    assert len(top) <= 8, [m.name for m in top]
+    for info in pkgutil.iter_modules([str(PACKAGE)]):
+        if info.ispkg:
+            inner = [m for m in pkgutil.iter_modules([str(PACKAGE / info.name)])]
+            assert len(inner) <= 15, (info.name, len(inner))
 
 
 @pytest.mark.parametrize("module", _modules(PACKAGE / "kernels", "bladestrike.kernels."),
@@ -47,7 +153,10 @@ def test_a_kernels_module_imports_only_kernels_and_the_jit_policy(module):
             assert level == 2 and name == "_jit", (module.__name__, level, name)
 
 
-@pytest.mark.parametrize("module", _modules(PACKAGE, "bladestrike."), ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [importlib.import_module(name) for name, _ in _all_modules()
+                                    if not name.startswith("bladestrike.kernels")
+                                    and not name.endswith("__main__")],
+                         ids=lambda m: m.__name__)
 def test_no_model_module_holds_jitted_code(module):
     for name, value in vars(module).items():
         if isinstance(value, numba.core.registry.CPUDispatcher):
@@ -81,7 +190,7 @@ import importlib, json, pkgutil, warnings
 import numba
 import bladestrike.kernels
 from bladestrike import PAPER_BEAM, rotating_solution, strike, strike_many
-from bladestrike.precompile import compile_kernels
+from bladestrike.commands.precompile import compile_kernels
 sol = rotating_solution(PAPER_BEAM, 5, 5.0)
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")

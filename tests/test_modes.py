@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from bladestrike.kernels.modes import eval_phi_at
-from bladestrike.modes import cantilever_roots, mode_shapes, mode_table
-from bladestrike.quadrature import dimensionless_integrals
+from bladestrike.model.modes import cantilever_roots, mode_shapes, mode_table
+from bladestrike.model.quadrature import dimensionless_integrals
 from reference import cantilever_root_mp, textbook_mode, textbook_mode_double
 
 ULP = np.finfo(float).eps

@@ -1,12 +1,12 @@
 """Figure scenes honour every [model] key of a campaign scene (they are parsed by the same
-functions, bladestrike.scene.parse_beam and parse_model): a figure of the contact model is
+functions, bladestrike.scene.parsing.parse_beam and parse_model): a figure of the contact model is
 the contact model's, not the rigid impact's."""
 
 import pytest
 
 from bladestrike import Beam, rotating_solution, strike
-from bladestrike.impact_model import ImpactModel
-from bladestrike.paper import compute_table, load_figure_scene
+from bladestrike.model.impact import ImpactModel
+from bladestrike.commands.paper import compute_table, load_figure_scene
 
 FIGURE = """
 [figure]

@@ -1,4 +1,4 @@
-"""Rare exceedance probabilities (bladestrike.probability): each method against a linear
+"""Rare exceedance probabilities (bladestrike.risk.probability): each method against a linear
 limit state of normal inputs with a known probability, subset simulation's own cov against
 the spread of repeated runs, against crude Monte Carlo on a scene at P ~ 1e-3, and against
 OpenTURNS' SubsetSampling on the same scene. Seeds are stated; statistical tolerances are
@@ -21,13 +21,11 @@ from scipy import stats
 
 from bladestrike.campaign import read_probability, run_campaign
 from bladestrike.campaign.rows import outputs_at
-from bladestrike.cli import main
-from bladestrike.probability import (_Model, crude_mc,
-                                     importance_sampling, parse_event, scene_probability,
-                                     subset_simulation)
-from bladestrike.sampling import PARAMETERS
-from bladestrike.scene import parse_scene
-from bladestrike.sensitivity import random_inputs
+from bladestrike.commands.cli import main
+from bladestrike.risk.probability import _Model, crude_mc, importance_sampling, parse_event, scene_probability, subset_simulation
+from bladestrike.scene.sampling import PARAMETERS
+from bladestrike.scene.parsing import parse_scene
+from bladestrike.risk.sensitivity import random_inputs
 
 
 class Linear:

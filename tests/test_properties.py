@@ -19,7 +19,7 @@ from bounds import EPS
 
 from bladestrike import Beam, response_series, rotating_solution, strike_many
 from bladestrike.kernels.modes import eval_phi_at
-from bladestrike.modes import mode_table
+from bladestrike.model.modes import mode_table
 
 beams = st.builds(
     Beam,
@@ -151,7 +151,7 @@ def test_quadrature_matrices_symmetric_and_bounded_below(beam, n):
     # M = rho L int phi phi, KB = EI / L^3 int phi'' phi'', KG1 = rho int (1 - xi) phi' phi',
     # KG2 = rho L int (1 - xi^2) / 2 phi' phi': Gram matrices, symmetrised exactly in the
     # dimensionless integrals and scaled by one positive number each, so exactly symmetric.
-    from bladestrike.quadrature import dimensionless_integrals, quadratures
+    from bladestrike.model.quadrature import dimensionless_integrals, quadratures
 
     q = quadratures(beam, n)
     for mat in (q.M, q.KB, q.KG1, q.KG2, *dimensionless_integrals(n)):

@@ -14,9 +14,9 @@ from bounds import EPS
 from reference import modal_matrices, mode_row, pulse_strike
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.impact_model import ImpactModel
+from bladestrike.model.impact import ImpactModel
 from bladestrike.kernels.pulse import projectile_length
-from bladestrike.strike import DEFAULT_PEAK_RTOL as RTOL
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 
 
 #: DOP853's relative tolerance in reference.pulse_strike.
@@ -139,7 +139,7 @@ def test_pulse_refusals_and_no_approach():
 
 
 def test_pulse_scene_keys_and_refusal():
-    from bladestrike.scene import parse_scene
+    from bladestrike.scene.parsing import parse_scene
 
     text = """
 [model]
@@ -173,7 +173,7 @@ columns = ["impulse", "contact_duration"]
     (["--impact", "pulse", "--pulse-duration", "-1"], "--pulse-duration must be > 0 [s]"),
 ])
 def test_cli_refuses_bad_impact_parameters(capsys, flags, message):
-    from bladestrike.cli import main
+    from bladestrike.commands.cli import main
 
     base = ["strike", "--omega", "5", "--location", "5", "--mass", "0.1"]
     if "--restitution" not in flags:
@@ -184,7 +184,7 @@ def test_cli_refuses_bad_impact_parameters(capsys, flags, message):
 
 
 def test_cli_refuses_an_unknown_impact_model(capsys):
-    from bladestrike.cli import main
+    from bladestrike.commands.cli import main
 
     with pytest.raises(SystemExit) as info:
         main(["strike", "--omega", "5", "--location", "5", "--mass", "0.1",
@@ -194,7 +194,7 @@ def test_cli_refuses_an_unknown_impact_model(capsys):
 
 
 def test_cli_pulse_strike_prints_its_duration(capsys):
-    from bladestrike.cli import main
+    from bladestrike.commands.cli import main
 
     assert main(["strike", "--omega", "5", "--location", "5", "--mass", "0.1",
                  "--restitution", "0", "--impact", "pulse", "--pulse-shape", "rect"]) == 0

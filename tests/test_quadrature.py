@@ -6,8 +6,8 @@ import pytest
 from scipy.integrate import quad as scipy_quad
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike_many
-from bladestrike.modes import cantilever_roots
-from bladestrike.quadrature import dimensionless_integrals, quadratures
+from bladestrike.model.modes import cantilever_roots
+from bladestrike.model.quadrature import dimensionless_integrals, quadratures
 from bounds import EPS
 from reference import cantilever_root_mp, textbook_mode
 
@@ -73,7 +73,7 @@ def test_matrices_symmetric_and_scaled():
 
 
 def test_quadratures_computed_once_per_beam_and_mode_count(monkeypatch):
-    import bladestrike.quadrature as qmod
+    import bladestrike.model.quadrature as qmod
 
     calls = []
     real = qmod.mode_shapes
@@ -95,7 +95,7 @@ def test_quadratures_computed_once_per_beam_and_mode_count(monkeypatch):
 def test_mode_table_independent_values():
     # Spot check against mpmath at a strike location used throughout the tests.
     b, phi, _, _ = textbook_mode(3, 0.7)
-    from bladestrike.modes import mode_shapes
+    from bladestrike.model.modes import mode_shapes
     # Within 64 eps b of the mpmath value (the bound of test_modes).
     assert mode_shapes(3, np.array([0.7]))[0, 2, 0] == pytest.approx(phi, abs=64 * EPS * b)
 

@@ -1,4 +1,4 @@
-"""Strike-parameter distributions and seeded block streams (bladestrike.sampling).
+"""Strike-parameter distributions and seeded block streams (bladestrike.scene.sampling).
 
 Every sample is drawn through :func:`draw` (the campaign's only path to random numbers) and
 compared with the target distribution from scipy.stats or a closed form. Seeds are stated;
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from bladestrike.sampling import BLOCK, PARAMETERS, draw, parse_distribution
+from bladestrike.scene.sampling import BLOCK, PARAMETERS, draw, parse_distribution
 
 INF = math.inf
 N = 30000  # spans four random blocks of 8192
@@ -228,7 +228,7 @@ def test_quasi_random_empirical_frequencies_within_two_of_expected(sampler):
 
 @pytest.mark.parametrize("sampler", QUASI)
 def test_quasi_random_poisson_flock_counts_within_two_of_expected(sampler):
-    from bladestrike.sampling import parse_flock
+    from bladestrike.scene.sampling import parse_flock
 
     flock = parse_flock({"count": {"dist": "poisson", "mean": 3.0},
                          "arrival": {"dist": "uniform", "low": 0.0, "high": 0.1}}, 1.0)
@@ -256,7 +256,7 @@ def test_quasi_random_blocks_are_independent_scrambles(sampler):
 
 
 def test_unknown_sampler_is_refused_naming_the_key():
-    from bladestrike.scene import parse_scene
+    from bladestrike.scene.parsing import parse_scene
 
     text = (Path(__file__).resolve().parents[1] / "campaigns" / "bench.toml").read_text()
     text = text.replace("seed = 20261213", 'seed = 20261213\nsampler = "halton"')

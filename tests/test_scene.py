@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from bladestrike.outputs import COLUMNS, SPAN_SEARCHES
-from bladestrike.scene import load_scene, parse_scene
+from bladestrike.scene.parsing import load_scene, parse_scene
 
 #: TOML literals per section; ``scene_text`` writes them out, with changes applied.
 BASE = {
@@ -204,7 +204,7 @@ def test_load_scene_names_the_file(tmp_path):
 def test_shipped_campaign_scenes_are_valid_and_run(path, tmp_path):
     import warnings
 
-    from bladestrike.blade import StructuralTwistWarning
+    from bladestrike.model.blade import StructuralTwistWarning
     from bladestrike.campaign import read_campaign, run_campaign
 
     with warnings.catch_warnings():

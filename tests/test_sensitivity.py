@@ -1,4 +1,4 @@
-"""Sobol' indices (bladestrike.sensitivity): the estimators against the Ishigami function's
+"""Sobol' indices (bladestrike.risk.sensitivity): the estimators against the Ishigami function's
 analytic indices and against SALib on the same points; the `sensitivity` command."""
 
 import json
@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 from bounds import EPS
 
-from bladestrike.cli import main
-from bladestrike.sensitivity import (bootstrap_intervals, centred, cross_matrices,
-                                     saltelli_matrices, sobol_indices)
+from bladestrike.commands.cli import main
+from bladestrike.risk.sensitivity import bootstrap_intervals, centred, cross_matrices, saltelli_matrices, sobol_indices
 
 A_ISHIGAMI, B_ISHIGAMI = 7.0, 0.1
 

@@ -1,4 +1,4 @@
-"""Spanwise outputs (bladestrike.spanwise): bending moment, strain and stress along the span,
+"""Spanwise outputs (bladestrike.strikes.spanwise): bending moment, strain and stress along the span,
 root shear, held to dense x-t evaluations of the modal sum with the textbook eigenfunctions
 (tests/reference.py, mpmath) and numpy sin/cos, and to the inertial form of the shear."""
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from bladestrike import Beam, rotating_solution, strike_many
-from bladestrike.blade import Blade
-from bladestrike.spanwise import span_stations, station_coefficients
+from bladestrike.model.blade import Blade
+from bladestrike.strikes.spanwise import span_stations, station_coefficients
 from reference import harmonic_max_abs, textbook_modes
 
 #: Certified tolerance asked of the engine: far below every reference error below.
@@ -176,10 +176,7 @@ def test_spanwise_maxima_hold_the_root_moment_and_the_pulse_phase_is_left_out():
 
 
 def test_spanwise_outputs_cost_nothing_unless_asked(monkeypatch):
-    import importlib
-
-    strike_module = importlib.import_module("bladestrike.strike")   # the package's
-    # attribute ``strike`` is the function
+    from bladestrike.strikes import batch as strike_module
 
     def refuse(*args):
         raise AssertionError("the spanwise kernel ran without being asked")
@@ -190,7 +187,7 @@ def test_spanwise_outputs_cost_nothing_unless_asked(monkeypatch):
 
 
 def test_bad_spanwise_requests_are_refused():
-    from bladestrike.strike import sequence_many
+    from bladestrike.strikes.sequence import sequence_many
 
     with pytest.raises(ValueError, match="max_bending_strain needs .*extreme_fibre_chordwise"):
         strike_many(rotating_solution(UNIFORM, 4, 1.0), 2.0, 0.1, 0.5, peaks=("strain",))
@@ -214,7 +211,7 @@ def test_bad_spanwise_requests_are_refused():
 def test_scenes_ask_for_spanwise_columns():
     from test_scene import scene_text
 
-    from bladestrike.scene import parse_scene
+    from bladestrike.scene.parsing import parse_scene
 
     cols = '["max_bending_moment", "bending_moment_location", "max_root_shear"]'
     scene = parse_scene(scene_text({"outputs.columns": cols}))
@@ -229,7 +226,7 @@ def test_one_modulus_for_a_table_blade_gives_the_stress_as_modulus_times_strain(
     # [beam].youngs_modulus = E (one number) with a CSV table: every station's fibre has
     # modulus E, so the stress is E times the strain at the same station and time (both
     # certified to RTOL); given twice (number and column) or for a uniform beam, refused.
-    from bladestrike.scene import parse_beam
+    from bladestrike.scene.parsing import parse_beam
 
     csv = tmp_path / "blade.csv"
     csv.write_text("span,mass,EI_chordwise,EI_flapwise,extreme_fibre_chordwise\n"
@@ -260,9 +257,9 @@ def test_shipped_nrel5mw_birdstrike_scene():
     # CS-E 800) on the NREL 5-MW blade at 12.1 rpm, with the spanwise moment and shear.
     import warnings
 
-    from bladestrike.blade import StructuralTwistWarning
-    from bladestrike.scene import load_scene
-    from bladestrike.shipped import shipped_scene
+    from bladestrike.model.blade import StructuralTwistWarning
+    from bladestrike.scene.parsing import load_scene
+    from bladestrike.scene.shipped import shipped_scene
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StructuralTwistWarning)

@@ -20,13 +20,13 @@ from scipy.interpolate import PchipInterpolator
 import reference
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike_many
 from bladestrike.campaign.rows import compute_rows
-from bladestrike.cli import main
-from bladestrike.profiles import parse_profile, ramp, spin_up, table
-from bladestrike.quadrature import quadratures
-from bladestrike.rotating import critical_speed, stiffness_matrix
-from bladestrike.scene import parse_scene
-from bladestrike.stretch import tip_stretch
-from bladestrike.transient import integrated_strikes, profile_strike_many, system_arrays
+from bladestrike.commands.cli import main
+from bladestrike.model.speed_profiles import parse_profile, ramp, spin_up, table
+from bladestrike.model.quadrature import quadratures
+from bladestrike.model.rotating import critical_speed, stiffness_matrix
+from bladestrike.scene.parsing import parse_scene
+from bladestrike.model.stretch import tip_stretch
+from bladestrike.strikes.changing_speed import integrated_strikes, profile_strike_many, system_arrays
 from bounds import EPS, magnus_error_bound, output_norm
 
 #: Relative accuracy of the DOP853 reference at rtol 1e-12 (its tolerance, with a factor
@@ -282,7 +282,7 @@ def test_long_window_after_the_run_up_is_todays_free_response():
                                          np.array([3.0]), 40.0, 1e-9, ("tip",), 1e-7, 0.1)
     (mats, load, coef, cinv, *_), _ = system_arrays(beam, n, "chordwise")
     # The state at t_I again, to hand to today's path (q = C^-T p).
-    from bladestrike.kernels.magnus import march
+    from bladestrike.kernels.changing_speed import march
     at = np.empty((1, 2, n))
     control = np.array([1e-7, profile.max_rate() * system_arrays(beam, n, "chordwise")[1],
                         1e-9, 1e6, 40.0])

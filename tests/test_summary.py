@@ -12,9 +12,10 @@ from bounds import EPS
 from scipy import optimize, stats
 
 from bladestrike.campaign import run_campaign
-from bladestrike.cli import main
-from bladestrike.scene import parse_scene
-from bladestrike.summary import rqmc_interval, summarize, wilson_interval
+from bladestrike.commands.cli import main
+from bladestrike.scene.parsing import parse_scene
+from bladestrike.risk.statistics import rqmc_interval, wilson_interval
+from bladestrike.risk.summary import summarize
 
 OUTPUTS = ["impulse", "max_tip_deflection", "time_of_max"]
 N = 6000
@@ -271,7 +272,7 @@ def test_rqmc_interval_is_the_student_t_interval():
 
 def test_quasi_random_summary_uses_the_complete_blocks_as_replicates():
     # 2.5 blocks: the two complete blocks are the replicates; the half block is not.
-    from bladestrike.sampling import BLOCK
+    from bladestrike.scene.sampling import BLOCK
 
     rng = np.random.default_rng(4)
     n = 5 * BLOCK // 2

@@ -17,9 +17,9 @@ from scipy.integrate import quad
 
 from bladestrike import Beam, LinearValidityWarning, rotating_solution, strike, strike_many
 from bladestrike.campaign import read_campaign, run_campaign
-from bladestrike.cli import main
-from bladestrike.scene import parse_scene
-from bladestrike.summary import campaign_summary, format_summary
+from bladestrike.commands.cli import main
+from bladestrike.scene.parsing import parse_scene
+from bladestrike.risk.summary import campaign_summary, format_summary
 
 L = 5.0
 

@@ -1,48 +1,61 @@
 """bladestrike: impact analysis of rotating beams struck by a particle.
 
-Three layers, data flowing one way (beam -> quadratures -> rotating solution -> impact ->
-kernels -> results -> campaign rows):
+One folder a layer, data flowing one way (each imports only those above it in this list):
 
-    kernels/      numba only: modes, free response, certified peak search and first zero,
-                  the strike batch's stages, the impact models, impact sequences, the
-                  spanwise outputs' station search; packed arrays' fields named in
-                  kernels/layouts.py
-    _jit          the one jit policy (nopython, cache, no fastmath)
-
-    beam          Beam: properties, validation, derived values (EI, time scale, gamma)
-    blade         Blade: span-varying properties; ElastoDyn, CSV and array readers
-    modes         cantilever roots, the stable eigenfunction form and its table
-    quadrature    modal integrals, computed once per (beam, n) (blade: and direction), cached
-    rotating      eigen-solution at a hub speed: frequencies and M-orthonormal modes
-    impact_model  ImpactModel, Recontact: the validated choice and parameters of a model
-    validation    legal values, ranges and defaults of every option
-    outputs       the output registry: every column declared once
-    strike        the Python API of strikes: validate, allocate, call kernels, wrap results
-    spanwise      spanwise outputs: stations, bending moment, strain, stress, root shear
-    scene         campaign scene files (TOML): validation
-    sampling      seeded, block-reproducible random strike parameters
+    _version, _jit, validation, atomic
+                  the version; the one jit policy; legal values, ranges and defaults of
+                  every option; atomic file output
+    kernels/      numba only: arrays and scalars in, arrays out
+    outputs       the output registry: every column declared once (its kernel row too)
+    model/        beam, blade, modes, modal integrals, the rotating solution, impact
+                  models, speed profiles
+    strikes/      the validated Python API over the kernels: strike, strike_many,
+                  sequence_many, profile_strike_many
+    scene/        scene files, distributions, seeded sampling, exposure
     campaign/     the campaign driver: rows, Parquet files, runner, Dask, stores
-    summary       campaign statistics and exceedance probabilities
-    paper         reproduction of the reference paper's figures
-    bench         error against run time of the kernel, the mode count and solve_ivp
-    precompile    every kernel compiled ahead of time into numba's cache
-    shipped       the scene files that ship with the package
-    atomic        atomic file output
-    cli           the command line
+    risk/         statistics, summaries, probabilities, sensitivities, the report
+    commands/     the command line, the paper's figures, benchmarks, precompilation
+
+docs/python.md lists every module. The names below are the public API; those of the
+campaign, scene and risk layers load on first use, so that ``import bladestrike`` stays
+light.
 """
 
-__version__ = "0.1.0"
+import importlib
 
-from .beam import PAPER_BEAM, Beam  # noqa: E402
-from .blade import Blade  # noqa: E402
-from .rotating import RotatingSolution, rotating_solution  # noqa: E402
-from .strike import (  # noqa: E402
-    LinearValidityWarning,
-    StrikeResult,
-    response_series,
-    strike,
-    strike_many,
-)
+from ._version import __version__
+from .model.beam import PAPER_BEAM, Beam
+from .model.blade import Blade
+from .model.rotating import RotatingSolution, rotating_solution
+from .strikes.batch import strike_many
+from .strikes.free_response import response_series
+from .strikes.result import LinearValidityWarning, StrikeResult
+from .strikes.sequence import sequence_many
+from .strikes.single import strike
 
-__all__ = ["Beam", "Blade", "PAPER_BEAM", "RotatingSolution", "rotating_solution", "StrikeResult",
-           "LinearValidityWarning", "strike", "strike_many", "response_series", "__version__"]
+#: Public names loaded on first use: name -> module.
+_LAZY = {
+    "ImpactModel": ".model.impact", "Recontact": ".model.impact",
+    "StructuralTwistWarning": ".model.blade", "read_elastodyn": ".model.blade",
+    "read_table": ".model.blade",
+    "SpeedProfile": ".model.speed_profiles", "spin_up": ".model.speed_profiles",
+    "ramp": ".model.speed_profiles",
+    "profile_strike_many": ".strikes.changing_speed",
+    "Scene": ".scene.parsing", "load_scene": ".scene.parsing", "parse_scene": ".scene.parsing",
+    "run_campaign": ".campaign.run", "read_campaign": ".campaign.parquet",
+    "read_strikes": ".campaign.parquet", "read_probability": ".campaign.evaluations",
+    "campaign_summary": ".risk.summary", "campaign_report": ".risk.report",
+    "scene_sensitivity": ".risk.sensitivity",
+}
+
+__all__ = ["Beam", "Blade", "PAPER_BEAM", "RotatingSolution", "rotating_solution",
+           "StrikeResult", "LinearValidityWarning", "strike", "strike_many", "sequence_many",
+           "response_series", "__version__", *_LAZY]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -4,7 +4,7 @@ declared once.
 Each :class:`Column` holds its name, dtype, unit and meaning, the row of the kernels'
 result array that holds it (:mod:`bladestrike.kernels.layouts`), the peak search it needs,
 and whether it is a time that the strike's own time makes absolute. Everything else reads
-from here: the columns returned by :func:`bladestrike.strike.strike_many` and
+from here: the columns returned by :func:`bladestrike.strikes.batch.strike_many` and
 ``sequence_many`` (:func:`kernel_columns`), the outputs a scene may ask for and the searches
 they need (:func:`bladestrike.scene.parse_scene`), the Parquet schema, the keys of
 ``bladestrike strike --json`` (:data:`STRIKE_JSON_KEYS`), the per-strike table, the rows of
@@ -25,6 +25,8 @@ SEARCHES = ("tip", "root")
 #: free response: the bending moment, strain and stress over the span's stations, and the
 #: root shear force.
 SPAN_SEARCHES = ("moment", "strain", "stress", "shear")
+#: Columns of the speed at impact, computed only when asked for.
+SPEED_COLUMNS = ("omega_at_impact", "tip_before_impact", "tip_stretch")
 
 
 @dataclass(frozen=True)
@@ -117,7 +119,7 @@ COLUMNS = {c.name: c for c in (
            "rotating frame at t = 0; 0 at a constant speed)"),
     Column("tip_stretch", "float64", "m",
            "axial tip displacement under the centrifugal load at t_I, quasi-static "
-           "(bladestrike.stretch; needs [beam].EA)"),
+           "(bladestrike.model.stretch; needs [beam].EA)"),
     Column("contacts", "int64", "1",
            "number of contacts of the realization's particles with the beam (re-contacts "
            "included)", slot=layouts.OUT_CONTACTS, sequence=True),

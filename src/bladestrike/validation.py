@@ -29,12 +29,12 @@ DEFAULT_DAMPING = 0.0
 #: Default particle velocity before impact along the bending direction [m/s] (the paper's 0).
 DEFAULT_PARTICLE_VELOCITY = 0.0
 
-#: Impact models (:mod:`bladestrike.impact_model`): the paper's rigid restitution impact,
+#: Impact models (:mod:`bladestrike.model.impact`): the paper's rigid restitution impact,
 #: a contact spring and dashpot, a soft-body force pulse.
 IMPACT_MODELS = ("restitution", "contact", "pulse")
 DEFAULT_IMPACT = "restitution"
 
-#: How a campaign places its random inputs (:mod:`bladestrike.sampling`): independent
+#: How a campaign places its random inputs (:mod:`bladestrike.scene.sampling`): independent
 #: pseudo-random draws, scrambled Sobol' points, or a Latin hypercube, each block of
 #: strikes mapped through the distributions' inverse CDFs.
 SAMPLERS = ("random", "sobol", "lhs")
@@ -73,7 +73,7 @@ PEAK_RTOL_RANGE = (1e-12, 1e-1)
 #: Default peak-search relative tolerance (see :mod:`bladestrike.kernels.peak`).
 DEFAULT_PEAK_RTOL = 1e-6
 
-#: Relative step tolerance of the changing-speed integrator (:mod:`bladestrike.kernels.magnus`):
+#: Relative step tolerance of the changing-speed integrator (:mod:`bladestrike.kernels.changing_speed`):
 #: the local errors of a segment sum to at most tol times its energy-norm scale. Below
 #: 1e-10 the step count grows past 10^5 per second of a typical window (h ~ tol^(1/2)); above
 #: 1e-2 the error is no longer small.

@@ -49,7 +49,7 @@ def parse_scheduler(text):
 def _scene_and_schema(text, base, seed, strikes):
     # Parsed once per worker process and campaign, not once per chunk; base: the directory
     # of the scene's relative file paths (a blade table).
-    from ..scene import parse_scene
+    from ..scene.parsing import parse_scene
     from .parquet import arrow_schema
 
     scene = parse_scene(text, base)

@@ -31,7 +31,7 @@ import json
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..outputs import COLUMNS, PROBABILITY_COLUMNS
 from .parquet import arrow_column, arrow_fields, chunk_name, write_chunk
 from .run import DEFAULT_CHUNK, begin_run, check_same_run, end_run, existing_manifest
@@ -75,7 +75,7 @@ class Evaluations:
     """
 
     def __init__(self, out, scene, names, column, identity, resume=False, chunk_size=None):
-        from ..scene import strike_count
+        from ..scene.parsing import strike_count
 
         self.store = Store(out)
         self.names, self.column = tuple(names), column
@@ -167,7 +167,7 @@ def read_probability(out):
     ----------
     out : path or URL
         A directory written by ``bladestrike probability ... --out`` (or
-        :func:`bladestrike.probability.scene_probability` with ``out``).
+        :func:`bladestrike.risk.probability.scene_probability` with ``out``).
 
     Returns
     -------

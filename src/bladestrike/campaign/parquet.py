@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..outputs import COLUMNS, INPUT_COLUMNS, STRIKE_COLUMNS
 from .rows import _solution, compute_rows
 from .store import Store
@@ -214,8 +214,8 @@ def is_sequence(out):
 
 
 def campaign_exposure(out):
-    """The campaign's :class:`bladestrike.exposure.Exposure`, or None without one."""
-    from ..exposure import Exposure
+    """The campaign's :class:`bladestrike.scene.exposure.Exposure`, or None without one."""
+    from ..scene.exposure import Exposure
 
     given = json.loads(_metadata(out).get(b"bladestrike.exposure", b"null"))
     return None if given is None else Exposure(**given)

@@ -2,19 +2,20 @@
 
 A row is a strike, or for a sequence scene (:attr:`bladestrike.scene.Scene.sequence`) a
 realization: its strikes (one at the row's time, or a flock drawn by
-:func:`bladestrike.sampling.draw_flock`) go through the sequence kernel, and a scene with
+:func:`bladestrike.scene.sampling.draw_flock`) go through the sequence kernel, and a scene with
 ``strike_table`` also gets the per-strike columns. The rows depend only on the scene, the
-seed and their indices (:mod:`bladestrike.sampling`), so chunking, threads, resume and
+seed and their indices (:mod:`bladestrike.scene.sampling`), so chunking, threads, resume and
 Dask give the same rows.
 """
 
 import numpy as np
 
-from ..outputs import COLUMNS, INPUT_COLUMNS, STRIKE_COLUMNS
-from ..rotating import rotating_solution
-from ..sampling import draw, draw_flock
-from ..strike import sequence_many, strike_many
-from ..transient import SPEED_COLUMNS, profile_strike_many, speed_columns
+from ..model.rotating import rotating_solution
+from ..scene.sampling import draw, draw_flock
+from ..strikes.batch import strike_many
+from ..strikes.sequence import sequence_many
+from ..outputs import COLUMNS, INPUT_COLUMNS, SPEED_COLUMNS, STRIKE_COLUMNS
+from ..strikes.changing_speed import profile_strike_many, speed_columns
 
 
 def _solution(scene, omega):
@@ -32,7 +33,7 @@ def _speed_groups(omega):
 
 
 def draw_rows(scene, seed, start, stop):
-    """The sampled parameters of rows ``start .. stop - 1`` (:func:`bladestrike.sampling.draw`
+    """The sampled parameters of rows ``start .. stop - 1`` (:func:`bladestrike.scene.sampling.draw`
     with the scene's distributions and sampler): what :func:`compute_rows` starts from."""
     return draw(scene.distributions, seed, start, stop, scene.sampler)
 
@@ -68,7 +69,7 @@ def outputs_at(scene, inputs):
     ----------
     scene : Scene
     inputs : dict of ndarray
-        One array per name of :data:`bladestrike.sampling.PARAMETERS`, all of one length.
+        One array per name of :data:`bladestrike.scene.sampling.PARAMETERS`, all of one length.
 
     Returns
     -------

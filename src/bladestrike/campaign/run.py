@@ -1,7 +1,7 @@
 """The campaign runner: validate, lay out the directory, compute the missing chunks, write.
 
 ``resume=True`` keeps the chunks that exist and computes the missing ones: since a row
-depends only on the seed and its index (:mod:`bladestrike.sampling`), a resumed run ends
+depends only on the seed and its index (:mod:`bladestrike.scene.sampling`), a resumed run ends
 with exactly the rows of an uninterrupted one. Locally, one writer thread compresses and
 writes chunk c while chunk c + 1 is computed; on a Dask cluster each chunk is a task
 (:mod:`.distributed`).
@@ -14,9 +14,9 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime, timezone
 
-from .. import __version__
-from ..sampling import BLOCK
-from ..scene import seed_value, strike_count
+from .._version import __version__
+from ..scene.sampling import BLOCK
+from ..scene.parsing import seed_value, strike_count
 from .parquet import (MANIFEST, SUCCESS, arrow_schema, chunk_name, chunk_rows, chunk_table,
                       write_chunk)
 from .rows import draw_rows

@@ -29,13 +29,13 @@ so a strike's values do not depend on the number of threads.
 
 import numpy as np
 from .._jit import inline_kernel, kernel
-from .free import advance, vibration_energy
+from .free_response import advance, vibration_energy
 from .layouts import (MODEL_HUB_RADIUS, MODEL_LENGTH, MODEL_OMEGA, MODEL_RIGID,
                       OUT_BEAM_VELOCITY, OUT_CONTACT_DURATION, OUT_ENERGY, OUT_IMPULSE,
                       OUT_PARTICLE_VELOCITY, OUT_PEAKS, STRIKE_LOCATION, STRIKE_VELOCITY)
 from .modes import modal_point, transpose_times
 from .peak import table_buffers, window_peak, workspace
-from .rest import rest_peak
+from .location_table import rest_peak
 
 #: Fewest strikes of a range run on one thread (its work buffers are allocated once per
 #: range: allocation inside the strike loop would make the threads contend for the
@@ -103,7 +103,7 @@ def setup_strikes(lo, hi, model, vectors, mass_matrix, table, strikes, state, p,
     mass_matrix : ndarray, shape (n, n)
         Modal mass matrix M [kg].
     table : ndarray, shape (5, n)
-        Eigenfunction table (:func:`bladestrike.modes.mode_table`).
+        Eigenfunction table (:func:`bladestrike.model.modes.mode_table`).
     strikes : ndarray, shape (STRIKE_ROWS, N)
     state : ndarray, shape (S, 2, n)
         Pre-impact modal displacement and velocity (q, qdot) in the stationary modes;
@@ -155,7 +155,7 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
     lo, hi : int
         The strikes finished.
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`).
+        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`).
     coef : ndarray, shape (2, n)
         Output coefficients: tip deflection, root moment.
     duration : float
@@ -176,7 +176,7 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
         The window's peak tables (:func:`bladestrike.kernels.peak.peak_tables`).
     rest : tuple
         (xi (N,), beta (2, K + 1, n), peaks (2, K + 1, node_columns(n))): the strikes'
-        locations a / L and the location tables of :mod:`bladestrike.kernels.rest`, filled
+        locations a / L and the location tables of :mod:`bladestrike.kernels.location_table`, filled
         at the nodes of every strike's interval (K = 0: none). A strike that leaves the beam
         at rest before an instantaneous impact takes its maximum from them when they
         certify it, and the full search otherwise.

@@ -47,7 +47,7 @@ import numpy as np
 
 from .._jit import kernel
 from .batch import approach_speed, clear_maxima, copy_state, finish_impact
-from .free import dot
+from .free_response import dot
 from .layouts import CONTACT_STIFFNESS, STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY
 from .roots import exp_sum, first_root, stack_buffer
 
@@ -147,7 +147,7 @@ def contact_matrix(spec, p, mass, stiffness, damping):
     Parameters
     ----------
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`): Omega_k [rad/s], sigma_k [1/s].
+        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`): Omega_k [rad/s], sigma_k [1/s].
     p : ndarray, shape (n,)
         Modal values at the contact point, V^T phi(a) [1].
     mass : float

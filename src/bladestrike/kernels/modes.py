@@ -1,7 +1,7 @@
 """Numba kernels of the cantilever eigenfunctions: values and xi-derivatives from a mode table.
 
 The stable form and the mode table (float64, shape (5, n): rows b, sigma, A, exp(-b) and
-delta = b - (2 i + 1) HALF_PI) are described in :mod:`bladestrike.modes`, which builds the
+delta = b - (2 i + 1) HALF_PI) are described in :mod:`bladestrike.model.modes`, which builds the
 table; positions are xi = x / L.
 
 :func:`eval_modes` evaluates every mode with its own exponential, cosine and sine. The
@@ -62,7 +62,7 @@ def eval_modes(table, xi, out):
     Parameters
     ----------
     table : ndarray, shape (5, n)
-        Mode table from :func:`bladestrike.modes.mode_table`.
+        Mode table from :func:`bladestrike.model.modes.mode_table`.
     xi : ndarray, shape (m,)
         Positions x / L in [0, 1].
     out : ndarray, shape (3, n, m)

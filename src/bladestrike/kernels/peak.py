@@ -16,7 +16,7 @@ omega_k = Omega_k). Each term is Re(C_k exp(s_k tau)) with C_k = a_k - i b_k and
 
 every bound below, written with these, holds with damping as without. The modal spectrum
 is one array ``spec`` of shape (3, n): rows Omega_k, sigma_k, omega_k
-(:func:`bladestrike.kernels.free.spectrum`), modes in ascending Omega_k. Sums used below:
+(:func:`bladestrike.kernels.free_response.spectrum`), modes in ascending Omega_k. Sums used below:
 D_j = sum_k R_k Omega_k^j; the tail T_s = sum_{k >= s} R_k of the modes after the s
 slowest bounds their part of y everywhere in the window.
 
@@ -118,7 +118,7 @@ import math
 import numpy as np
 
 from .._jit import inline_kernel, kernel
-from .free import advance, amplitudes, exp_phase, phasor as _phasor
+from .free_response import advance, amplitudes, exp_phase, phasor as _phasor
 
 #: Fine grid intervals per period of the fastest mode (at least; rounded up so that the
 #: coarsest stride divides the window's intervals).
@@ -227,7 +227,7 @@ def peak_tables(spec, duration):
     Parameters
     ----------
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`), modes in ascending Omega_k.
+        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`), modes in ascending Omega_k.
     duration : float
         Window length [s].
 
@@ -1055,7 +1055,7 @@ def peak_abs(a, b, spec, duration, rtol):
         Amplitudes of the response y = sum_k exp(-sigma_k tau) (a_k cos omega_k tau +
         b_k sin omega_k tau) [output unit].
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`): Omega_k > 0 ascending,
+        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`): Omega_k > 0 ascending,
         sigma_k, omega_k.
     duration : float
         Window length [s], >= 0.

@@ -41,7 +41,7 @@ import numpy as np
 
 from .._jit import kernel
 from .batch import approach_speed, clear_maxima, copy_state, finish_impact
-from .free import free_mode
+from .free_response import free_mode
 from .layouts import (PULSE_ASPECT, PULSE_DENSITY, PULSE_DURATION, PULSE_RECT, PULSE_SHAPE,
                       STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY)
 
@@ -117,7 +117,7 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
     Parameters
     ----------
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`).
+        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`).
     p : ndarray, shape (n,)
         Modal values at the impact point, V^T phi(a).
     shape : int

@@ -69,7 +69,7 @@ import numpy as np
 from .._jit import inline_kernel, kernel
 from .batch import approach_speed, clear_maxima, copy_state
 from .contact import contact_damping, contact_impact, sticking_phase
-from .free import advance, amplitudes, dot, vibration_energy
+from .free_response import advance, amplitudes, dot, vibration_energy
 from .layouts import (CODE_CONTACT, CODE_PULSE, CODE_RESTITUTION, CONTACT_SIZE,
                       CONTACT_STIFFNESS, FLAG_ACTIVE, FLAG_OVERLAPPING, FLAG_ROWS, FOLLOW_ANGLE,
                       FOLLOW_MAX_CONTACTS, FOLLOW_ON, IMPACT_CODE, IMPACT_CONTACT_FIELDS,
@@ -653,8 +653,8 @@ def sequence_realizations(lo, hi, model, impact, follow, modes, strikes, starts,
         after its first impact, the largest number of contacts per particle.
     modes : tuple
         (vectors, table, spec, coef): the M-orthonormal rotating modes V (n, n), the
-        eigenfunction table (5, n) (:func:`bladestrike.modes.mode_table`), the modal
-        spectrum (3, n) (:func:`bladestrike.kernels.free.spectrum`) and the output
+        eigenfunction table (5, n) (:func:`bladestrike.model.modes.mode_table`), the modal
+        spectrum (3, n) (:func:`bladestrike.kernels.free_response.spectrum`) and the output
         coefficients (2, n): tip deflection, root moment.
     strikes : ndarray, shape (SEQUENCE_STRIKE_ROWS, S)
         Rows STRIKE_* (location, mass, restitution, particle velocity, arrival time in the

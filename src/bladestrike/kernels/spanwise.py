@@ -9,7 +9,7 @@ the time since impact from which it holds [s] (the contact or pulse duration), `
 import numpy as np
 
 from .._jit import kernel
-from .free import advance, amplitudes
+from .free_response import advance, amplitudes
 from .peak import table_buffers, window_peak, workspace
 
 
@@ -30,7 +30,7 @@ def station_peaks(lo, hi, coef, modal, spec, start, window, rtol, tables, out):
     coef : ndarray, shape (S, n)
     modal : ndarray, shape (N, 2, n)
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernels.free.spectrum`).
+        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`).
     start : ndarray, shape (N,)
         [s], >= 0.
     window : float

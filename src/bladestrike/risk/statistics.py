@@ -1,0 +1,164 @@
+"""Statistics of a campaign's columns: exceedance probabilities and their intervals,
+the complete blocks of a quasi-random campaign, and the parsing of thresholds.
+
+Exceedance of a threshold v by column X: p = k / N with k = #{X > v}; its Monte Carlo
+standard error sqrt(p (1 - p) / N); and the 95 % Wilson score interval
+(Wilson, J. Am. Stat. Assoc. 22 (1927) 209-212; scipy.stats.binomtest's ``"wilson"``
+method, without continuity correction), which stays inside [0, 1] and is not degenerate
+at k = 0 or k = N.
+
+Under a quasi-random sampler (``[strikes].sampler = "sobol"`` or ``"lhs"``) the rows are not
+independent, and the binomial intervals do not apply. Each complete block of
+:data:`bladestrike.scene.sampling.BLOCK` rows is an independent scramble (randomised QMC,
+:mod:`bladestrike.scene.sampling`), so its estimate p_b is an independent unbiased estimate of
+p: the summary gives their mean, its standard error s / sqrt(R) over the R complete blocks,
+and the Student t interval with R - 1 degrees of freedom (scipy.stats.t; L'Ecuyer & Lemieux,
+"Recent advances in randomized quasi-Monte Carlo methods", 2002). Rows past the last
+complete block do not enter these figures; with fewer than two complete blocks there is no
+interval (NaN).
+"""
+
+import math
+
+import numpy as np
+
+from ..outputs import INPUT_COLUMNS
+from ..scene.sampling import BLOCK
+
+
+def wilson_bounds(k, n, confidence_level=0.95):
+    """Wilson score intervals of binomial proportions k / n, elementwise (arrays k, n >= 1).
+
+    Newcombe's (1998) closed form, term for term as scipy.stats.binomtest's
+    ``proportion_ci(method="wilson")`` computes it (the same floats), for many k at once.
+    """
+    k = np.asarray(k, dtype=float)
+    n = np.asarray(n, dtype=float)
+    from scipy.special import ndtri   # here: see rqmc_interval
+
+    z = ndtri(0.5 + 0.5 * confidence_level)
+    p = k / n
+    denom = 2 * (n + z**2)
+    center = (2 * n * p + z**2) / denom
+    delta = z / denom * np.sqrt(4 * n * p * (1 - p) + z**2)
+    return np.where(k == 0, 0.0, center - delta), np.where(k == n, 1.0, center + delta)
+
+
+def wilson_interval(k, n, confidence_level=0.95):
+    """Wilson score interval of a binomial proportion k / n (NaN for n = 0)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    lo, hi = wilson_bounds(k, n, confidence_level)
+    return (float(lo), float(hi))
+
+
+def rqmc_interval(estimates, confidence_level=0.95):
+    """Mean, standard error and Student t interval of independent randomised-QMC
+    estimates (NaN error and interval for fewer than two)."""
+    x = np.asarray(estimates, dtype=float)
+    if x.size < 2:
+        return (float(x[0]) if x.size else math.nan), math.nan, (math.nan, math.nan)
+    mean = float(x.mean())
+    se = float(x.std(ddof=1)) / math.sqrt(x.size)
+    # scipy.stats (and scipy.special) are imported where they are used: at the top they
+    # cost 1-3 s of start-up that every command would pay (the command line imports this
+    # module to build its parser).
+    from scipy.stats import t as student_t
+
+    half = float(student_t.ppf(0.5 + confidence_level / 2.0, x.size - 1)) * se
+    return mean, se, (mean - half, mean + half)
+
+
+def exceedance(x, values, blocks=None):
+    """P(X > v) for each v of ``values``, with its standard error and 95 % interval.
+
+    One function for the summary's thresholds, its boolean columns and the bands of the
+    exceedance curves (:func:`bladestrike.risk.figures.campaign_figure`).
+
+    Parameters
+    ----------
+    x : ndarray, shape (N,)
+        A column's values (of any unit).
+    values : array_like, shape (M,)
+        Thresholds, in the unit of ``x``.
+    blocks : list of ndarray, optional
+        Row selections of the complete blocks of a quasi-random campaign
+        (:func:`replicate_blocks`); None for independent rows.
+
+    Returns
+    -------
+    dict of ndarray, shape (M,)
+        ``exceedances`` (k = #{X > v}), ``probability``, ``std_error``, ``ci95_low``,
+        ``ci95_high``: binomial k / N with Wilson intervals for independent rows; the
+        mean of the blocks' estimates with the Student t interval over them (clipped to
+        [0, 1]) under a quasi-random sampler (module docstring).
+    """
+    x = np.asarray(x, dtype=float)
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    n = x.size
+    k = n - np.searchsorted(np.sort(x), values, side="right")
+    if blocks is None:
+        if n == 0:
+            nan = np.full(values.shape, math.nan)
+            return {"exceedances": k, "probability": nan, "std_error": nan, "ci95_low": nan,
+                    "ci95_high": nan}
+        p = k / n
+        lo, hi = wilson_bounds(k, n)
+        return {"exceedances": k, "probability": p, "std_error": np.sqrt(p * (1 - p) / n),
+                "ci95_low": lo, "ci95_high": hi}
+    # Each block's estimate #{X_b > v} / B: what (x[b] > v).mean() gives, for every v at once.
+    est = np.array([(b.size - np.searchsorted(np.sort(x[b]), values, side="right")) / b.size
+                    for b in blocks]).reshape(len(blocks), values.size)
+    out = [rqmc_interval(est[:, j]) for j in range(values.size)]
+    return {"exceedances": k, "probability": np.array([o[0] for o in out]),
+            "std_error": np.array([o[1] for o in out]),
+            "ci95_low": np.array([max(o[2][0], 0.0) for o in out]),
+            "ci95_high": np.array([min(o[2][1], 1.0) for o in out])}
+
+
+def proportion(x, value, blocks):
+    """(k, p, std_error, ci95_low, ci95_high) of X > value, as Python numbers."""
+    e = exceedance(x, [value], blocks)
+    return (int(e["exceedances"][0]), *(float(e[key][0]) for key in
+                                        ("probability", "std_error", "ci95_low", "ci95_high")))
+
+
+def replicate_blocks(strike_id):
+    """Row selections of the complete blocks of BLOCK rows (the independent scrambles of
+    a quasi-random campaign), from the rows' ``strike_id``."""
+    block = np.asarray(strike_id) // BLOCK
+    ids, counts = np.unique(block, return_counts=True)
+    return [np.flatnonzero(block == b) for b, c in zip(ids, counts) if c == BLOCK]
+
+
+def sampler_blocks(df, sampler):
+    """The complete blocks of the rows ``df`` under a quasi-random ``sampler`` (the
+    replicates its intervals come from), or None for ``"random"``."""
+    return None if sampler == "random" else replicate_blocks(df["strike_id"])
+
+
+def parse_condition(text, sep, columns, what):
+    """``COLUMN<sep>VALUE`` -> (column, value): COLUMN one of ``columns``, VALUE a finite
+    number; messages name ``what`` (``--threshold``, ``event``)."""
+    name, found, value = text.partition(sep)
+    name, value = name.strip(), value.strip()
+    if not found:
+        raise ValueError(f"{what} must be COLUMN{sep}VALUE, got {text!r}")
+    if name not in columns:
+        raise ValueError(f"{what} column must be one of {', '.join(columns)}; got {name!r}")
+    try:
+        v = float(value)
+    except ValueError:
+        raise ValueError(f"{what} value must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{what} value must be finite, got {value!r}")
+    return name, v
+
+
+def parse_threshold(text, columns):
+    """``COLUMN=VALUE`` -> (column, value); the column must be an output of the campaign."""
+    return parse_condition(text, "=", columns, "--threshold")
+
+
+def output_columns(df):
+    return [c for c in df.columns if c not in INPUT_COLUMNS]

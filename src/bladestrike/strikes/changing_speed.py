@@ -1,0 +1,216 @@
+"""Strikes under a changing hub speed: eq. 9 with omega(t), before and after the impact.
+
+The beam is at rest in the rotating frame at t = 0 and follows
+
+    M q'' + K(omega(t)) q = -omega_dot(t) (r int rho phi + int rho x phi)   (chordwise)
+    M q'' + K(omega(t)) q = 0                                              (flapwise)
+
+up to the strike time t_I, where the restitution impact (eq. 16) uses the point's velocity
+omega(t_I) (r + a) + phi(a) . qdot(t_I); after it the window keeps following the profile.
+The integrator is :mod:`bladestrike.kernels.changing_speed` (exponential midpoint steps, step
+doubling, the maxima certified on its closed-form pieces). A constant profile is today's
+constant speed and takes today's path (:func:`bladestrike.strikes.batch.strike_many`): the same
+bits at the same cost.
+
+:func:`profile_strike_many` is the batch API; :func:`check_profile` refuses a profile whose
+speed leaves the beam's range or makes K(omega) indefinite, naming the time and speed.
+"""
+
+import functools
+import math
+
+import numpy as np
+
+from .. import validation
+from ..model.impact import ImpactModel
+from ..kernels import layouts
+from ..kernels.changing_speed import (CONTROL_FLOOR, CONTROL_MAX_STEPS, CONTROL_RTOL, CONTROL_SIZE,
+                             CONTROL_TOL, CONTROL_WINDOW, MARCH_INDEFINITE, MARCH_OK, march,
+                             profile_strikes)
+from ..model.modes import mode_shapes, mode_table
+from ..outputs import SPEED_COLUMNS, kernel_columns
+from ..model.speed_profiles import check_profile
+from ..model.quadrature import quadratures
+from ..model.rotating import rotating_solution, stiffness_matrix
+from .batch import PEAKS, strike_many
+from .checks import validate_strikes
+from .threads import on_threads
+from ..model.stretch import tip_stretch
+from ..validation import (DEFAULT_LINEAR_LIMIT, DEFAULT_PARTICLE_VELOCITY, DEFAULT_PEAK_RTOL,
+                         DEFAULT_STEP_TOL, DEFAULT_WINDOW)
+
+#: Most step attempts of one integrated segment (a window, or the run to the last strike):
+#: a bound on the work of a strike, reached only by tolerances far below the default.
+MAX_STEP_ATTEMPTS = 10**6
+
+
+@functools.lru_cache(maxsize=64)
+def system_arrays(beam, n, direction):
+    """The kernel system of :mod:`bladestrike.kernels.changing_speed` for (beam, n, direction).
+
+    Returns
+    -------
+    tuple
+        (mats (2, n, n), load (n,), coef (2, n), cinv (n, n), table (5, n), model), and
+        the static load norm sqrt(g^T A0^-1 g) [kg^1/2 m] (the energy norm of the static
+        response per unit omega_dot at rest).
+    """
+    quad = quadratures(beam, n, direction)
+    c = np.linalg.cholesky(quad.M)
+    cinv = np.linalg.inv(c)
+    geometric = stiffness_matrix(quad, 1.0, direction) - quad.KB
+    mats = np.stack([cinv @ quad.KB @ cinv.T, cinv @ geometric @ cinv.T])
+    mats = 0.5 * (mats + mats.transpose(0, 2, 1))
+    if direction == "chordwise":
+        load = cinv @ (beam.hub_radius * quad.rho_phi + quad.rho_x_phi)
+    else:
+        load = np.zeros(n)
+    L = beam.length
+    ends = mode_shapes(n, np.array([0.0, 1.0]))
+    coef = np.stack([cinv @ ends[0, :, 1], cinv @ (quad.root_stiffness / L**2 * ends[2, :, 0])])
+    model = np.zeros(layouts.MODEL_SIZE)
+    model[layouts.MODEL_HUB_RADIUS] = beam.hub_radius
+    model[layouts.MODEL_LENGTH] = L
+    model[layouts.MODEL_RIGID] = 1.0 if direction == "chordwise" else 0.0
+    static = math.sqrt(max(0.0, float(load @ np.linalg.solve(mats[0], load))))
+    arrays = tuple(np.ascontiguousarray(a) for a in (mats, load, coef, cinv, mode_table(n),
+                                                     model))
+    return arrays, static
+
+
+def profile_strike_many(beam, n, profile, location, mass, restitution,
+                        particle_velocity=DEFAULT_PARTICLE_VELOCITY, *, time,
+                        direction=validation.DEFAULT_DIRECTION, window=DEFAULT_WINDOW,
+                        peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS, step_tol=DEFAULT_STEP_TOL,
+                        linear_limit=DEFAULT_LINEAR_LIMIT, columns=()):
+    """Restitution strikes at times ``time`` on a beam whose hub follows ``profile``.
+
+    Parameters
+    ----------
+    beam : Beam or Blade
+    n : int
+        Number of modes.
+    profile : SpeedProfile
+        Hub speed omega(t) (:mod:`bladestrike.model.speed_profiles`).
+    location, mass, restitution, particle_velocity : float or array_like, shape (N,)
+        As in :func:`bladestrike.strikes.batch.strike_many` [m], [kg], [1], [m/s].
+    time : float or array_like, shape (N,)
+        Strike times t_I [s], >= 0.
+    direction : {"chordwise", "flapwise"}
+    window : float
+        Observation window after each strike [s].
+    peak_rtol : float
+        Relative tolerance of the maxima on the integrator's solution.
+    peaks : sequence of {"tip", "root"}
+        Maxima to compute (the others NaN).
+    step_tol : float
+        Relative step tolerance (:mod:`bladestrike.kernels.changing_speed`), in STEP_TOL_RANGE.
+    linear_limit : float
+        Linear-validity limit, a fraction of L.
+    columns : sequence of str
+        Extra columns among :data:`SPEED_COLUMNS` to return.
+
+    Returns
+    -------
+    dict of ndarray, shape (N,)
+        The columns of :func:`bladestrike.strikes.batch.strike_many` (times absolute; energy: the
+        vibration energy 1/2 qdot^T M qdot + 1/2 q^T K(omega(t_I)) q just after impact),
+        plus the asked ``columns``.
+    """
+    time = np.atleast_1d(np.asarray(time, dtype=float))
+    for v in (time.min(), time.max()) if time.size else ():
+        validation.non_negative("time", v, "s")
+    if not np.all(np.isfinite(time)):
+        raise ValueError("time must be finite times >= 0 [s]")
+    window = validation.positive("window", window, "s")
+    check_profile(beam, n, direction, profile, float(time.max()) + window)
+    step_tol = validation.step_tol(step_tol)
+    for c in columns:
+        validation.choice("columns", c, SPEED_COLUMNS)
+    if profile.is_constant:
+        sol = rotating_solution(beam, n, profile.final, direction)
+        result = strike_many(sol, location, mass, restitution, particle_velocity, time=time,
+                             window=window, peak_rtol=peak_rtol, peaks=peaks,
+                             linear_limit=linear_limit)
+        before = 0.0
+    else:
+        result, before = integrated_strikes(beam, n, direction, profile, location, mass,
+                                            restitution, particle_velocity, time, window,
+                                            peak_rtol, peaks, step_tol, linear_limit)
+    count = result["impulse"].size
+    omega = profile.speed(np.broadcast_to(time, (count,)))[0]
+    result.update(speed_columns(beam, columns, omega, np.broadcast_to(before, (count,))))
+    return result
+
+
+def speed_columns(beam, names, omega, tip_before):
+    """The asked columns of :data:`SPEED_COLUMNS`: the speed at impact [rad/s], the tip
+    deflection the profile alone had caused at t_I [m] and the axial tip stretch there [m]
+    (:func:`bladestrike.model.stretch.tip_stretch`)."""
+    values = {"omega_at_impact": lambda: np.asarray(omega, dtype=float),
+              "tip_before_impact": lambda: np.broadcast_to(tip_before, np.shape(omega)).astype(float),
+              "tip_stretch": lambda: tip_stretch(beam, omega)}
+    return {c: values[c]() for c in names}
+
+
+def _refuse(code, t_fail, omega_fail, what):
+    # A march that did not reach its end (only a step limit can: definiteness is checked
+    # over the whole profile first).
+    if code == MARCH_INDEFINITE:
+        raise ValueError(f"{what}: K(omega) is not positive definite at t = {t_fail:.6g} s, "
+                         f"omega = {omega_fail:.6g} rad/s")
+    raise ValueError(f"{what}: the integrator took {MAX_STEP_ATTEMPTS:,} step attempts "
+                     f"and stopped at t = {t_fail:.6g} s (omega = {omega_fail:.6g} rad/s); "
+                     f"raise step_tol")
+
+
+def integrated_strikes(beam, n, direction, profile, location, mass, restitution,
+                       particle_velocity, time, window, peak_rtol, peaks, step_tol,
+                       linear_limit):
+    """The strikes of :func:`profile_strike_many` through the integrator, whatever the
+    profile (a constant one too: the tests compare that with today's path). Inputs are
+    validated here except the profile (:func:`check_profile`) and step_tol.
+
+    Returns
+    -------
+    (dict of ndarray, ndarray)
+        The strike columns, and the tip deflection before impact [m], shape (N,).
+    """
+    speeds = profile.speed_range(float(np.max(time)) + window)
+    solution = rotating_solution(beam, n, speeds[1], direction)
+    strikes, window, peak_rtol, linear_limit, _ = validate_strikes(
+        solution, location, mass, restitution, particle_velocity, window, peak_rtol, peaks,
+        linear_limit, ImpactModel(), 0.0, PEAKS)
+    count = strikes.shape[1]
+    time = np.ascontiguousarray(np.broadcast_to(time, (count,)), dtype=float)
+    system, static = system_arrays(beam, n, direction)
+    control = np.empty(CONTROL_SIZE)
+    control[CONTROL_TOL] = step_tol
+    control[CONTROL_FLOOR] = profile.max_rate() * static
+    control[CONTROL_RTOL] = peak_rtol
+    control[CONTROL_MAX_STEPS] = MAX_STEP_ATTEMPTS
+    control[CONTROL_WINDOW] = window
+    # The profile's own response, once, recorded at every strike time.
+    stops, inverse = np.unique(time, return_inverse=True)
+    at = np.empty((stops.size, 2, n))
+    start = np.zeros((2, n))
+    code, _, t_fail, w_fail = march(*system[:3], profile.header, profile.pieces, 0.0,
+                                    float(stops[-1]), start, control, stops, at,
+                                    np.zeros(2, dtype=np.bool_), np.empty((2, 2)))
+    if code != MARCH_OK:
+        _refuse(code, t_fail, w_fail, "the run to the strike time")
+    before = np.ascontiguousarray(at[inverse])
+    out = np.empty((layouts.OUT_STRIKE_ROWS, count))
+    status = np.zeros((count, 3))
+    want = np.array([p in peaks for p in PEAKS])
+    on_threads(count, profile_strikes, system, profile.header, profile.pieces, control, want,
+               np.ascontiguousarray(strikes), time, before, out, status)
+    bad = np.flatnonzero(status[:, 0] != MARCH_OK)
+    if bad.size:
+        i = int(bad[0])
+        _refuse(int(status[i, 0]), status[i, 1], status[i, 2], f"the window of strike {i}")
+    result = kernel_columns(out, time)
+    if "tip" in peaks:
+        result["linear_validity_exceeded"] = result["max_tip_deflection"] > \
+            linear_limit * beam.length
+    return result, before[:, 0] @ system[2][0]
