@@ -29,11 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bladestrike.strikes import location_table
 from bladestrike import rotating_solution, strike_many
 from bladestrike.commands.bench import ivp_peaks, numpy_baseline, reference_peaks
-from bladestrike.scene.sampling import draw
 from bladestrike.scene.parsing import load_scene
+from bladestrike.scene.sampling import draw
+from bladestrike.strikes import location_table
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "campaigns" / "bench.toml"

@@ -56,8 +56,8 @@ def main():
             t_start, (cluster, client) = timed(lambda w=workers: (
                 c := LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
                                   dashboard_address=":0"), Client(c)))
-            t_run, res = timed(lambda w=workers: run_campaign(
-                scene, f"{tmp}/dask{w}", strikes=n, scheduler=cluster.scheduler_address))
+            t_run, res = timed(lambda w=workers, at=cluster.scheduler_address: run_campaign(
+                scene, f"{tmp}/dask{w}", strikes=n, scheduler=at))
             client.close()
             cluster.close()
             dask[workers] = (t_run, res["tasks"])

@@ -56,23 +56,24 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from bladestrike.strikes import location_table
 from bladestrike import rotating_solution, strike_many
-from bladestrike.commands.bench import machine
 from bladestrike.campaign import run_campaign
 from bladestrike.campaign.parquet import arrow_column, arrow_schema, chunk_table, write_chunk
 from bladestrike.campaign.rows import compute_rows
 from bladestrike.campaign.run import DEFAULT_CHUNK
 from bladestrike.campaign.store import Store
+from bladestrike.commands.bench import machine
 from bladestrike.kernels import layouts, peak
 from bladestrike.kernels.batch import finish_strikes, setup_strikes
+from bladestrike.kernels.location_table import rest_peak
+from bladestrike.kernels.peak import workspace
 from bladestrike.kernels.restitution import restitution_strikes
 from bladestrike.model.modes import mode_table
-from bladestrike.scene.sampling import draw
 from bladestrike.scene.parsing import load_scene
-from bladestrike.kernels.peak import workspace
-from bladestrike.kernels.location_table import rest_peak
-from bladestrike.strikes.free_response import model_array as _model, output_coefficients, solution_spectrum
+from bladestrike.scene.sampling import draw
+from bladestrike.strikes import location_table
+from bladestrike.strikes.free_response import model_array as _model
+from bladestrike.strikes.free_response import output_coefficients, solution_spectrum
 from bladestrike.strikes.threads import on_threads
 
 SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "bench.toml"
@@ -374,7 +375,9 @@ def main():
                             buf["g"], buf["ydot"], buf["before"], buf["after"],
                             np.empty((0, 2, 2)), rows)
 
-    def finish(want, rest=location_table.no_table(n)):
+    no_table = location_table.no_table(n)
+
+    def finish(want, rest=no_table):
         finish_strikes(0, count, spec, coef, scene.window, rtol, np.array(want),
                        buf["after"], np.empty((0, 2, 2)), rows, np.empty((0, 2, n)), tables,
                        rest)
@@ -457,7 +460,7 @@ def main():
     t["tip maximum from the location table (fallbacks to the full search included)"] = tabled
     t.update(parquet)
     total = sum(t.values())
-    print(f"\n| stage | µs/strike | share |\n|---|---:|---:|")
+    print("\n| stage | µs/strike | share |\n|---|---:|---:|")
     for name in t:
         print(f"| {name} | {t[name] / count * 1e6:.3f} | {t[name] / total:.1%} |")
     print(f"| **sum** | **{total / count * 1e6:.3f}** | 100% |")
@@ -467,7 +470,7 @@ def main():
           f"{certified.mean():.2%} of the strikes, the others take the full search")
     print(f"\nthe full certified search, for comparison: {search / count * 1e6:.3f} µs/strike "
           f"({search / tabled:.1f}x the table's)")
-    print(f"| stage of the full search | µs/strike | share of it |\n|---|---:|---:|")
+    print("| stage of the full search | µs/strike | share of it |\n|---|---:|---:|")
     for name in full:
         print(f"| {name} | {full[name] / count * 1e6:.3f} | {full[name] / search:.1%} |")
     coarse = stats[:, _LEVEL] >= 0

@@ -42,15 +42,21 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from bladestrike.strikes import location_table
 from bladestrike import rotating_solution, strike_many
-from bladestrike.commands.bench import machine, numpy_baseline, numpy_impact, parabolic_max, reference_peaks
+from bladestrike.commands.bench import (
+    machine,
+    numpy_baseline,
+    numpy_impact,
+    parabolic_max,
+    reference_peaks,
+)
 from bladestrike.kernels import peak
-from bladestrike.scene.sampling import draw
 from bladestrike.scene.parsing import load_scene
-from bladestrike.strikes.spanwise import station_coefficients
-from bladestrike.strikes.sequence import sequence_many
+from bladestrike.scene.sampling import draw
+from bladestrike.strikes import location_table
 from bladestrike.strikes.free_response import solution_spectrum
+from bladestrike.strikes.sequence import sequence_many
+from bladestrike.strikes.spanwise import station_coefficients
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from campaign_bench import end_to_end  # noqa: E402  (bladestrike run, timed as a user runs it)
@@ -101,8 +107,8 @@ def best_of(fns, repeats, cpu=None):
     measure of work that a busy machine's other processes disturb less than wall time)."""
     for fn in fns.values():
         fn()
-    best = {k: math.inf for k in fns}
-    least = {k: math.inf for k in fns}
+    best = dict.fromkeys(fns, math.inf)
+    least = dict.fromkeys(fns, math.inf)
     for _ in range(repeats):
         for k, fn in fns.items():
             c = time.process_time()

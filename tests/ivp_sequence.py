@@ -48,11 +48,11 @@ import functools
 import math
 
 import numpy as np
-from reference import mode_row, modal_matrices, stiffness, wall_damping_ratio
 from scipy.integrate import solve_ivp
 from scipy.linalg import eigh
 from scipy.optimize import minimize_scalar
 
+from reference import modal_matrices, mode_row, stiffness, wall_damping_ratio
 
 #: Stand-in for a gap that is exactly zero but not closing: touching is not contact.
 _TOUCH = 1e-300

@@ -12,11 +12,11 @@ import json
 
 import numpy as np
 import pytest
-from bounds import harmonic_rounding
-from reference import dense_max_abs
 
 from bladestrike.commands.bench import reference_peaks
 from bladestrike.commands.cli import main
+from bounds import harmonic_rounding
+from reference import dense_max_abs
 
 
 @pytest.fixture(scope="module")

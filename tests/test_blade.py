@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from bladestrike.model.blade import TIP_TOLERANCE, Blade, StructuralTwistWarning, blade_from_columns, read_elastodyn, read_table
+from bladestrike.model.blade import (
+    TIP_TOLERANCE,
+    Blade,
+    StructuralTwistWarning,
+    blade_from_columns,
+    read_elastodyn,
+    read_table,
+)
 from bladestrike.scene.shipped import shipped_scene
 from bounds import EPS
 

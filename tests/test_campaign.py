@@ -21,16 +21,16 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-from bounds import EPS
-from reference import cantilever_root_mp
 
 from bladestrike import Beam, rotating_solution, strike
 from bladestrike.campaign import read_campaign, run_campaign
 from bladestrike.commands.cli import main
 from bladestrike.model.impact import ImpactModel
 from bladestrike.outputs import COLUMNS
-from bladestrike.scene.sampling import draw
 from bladestrike.scene.parsing import load_scene, parse_scene
+from bladestrike.scene.sampling import draw
+from bounds import EPS
+from reference import cantilever_root_mp
 
 INPUTS = ["strike_id", "time", "location", "mass", "restitution", "omega"]
 ALL_OUTPUTS = ["beam_velocity", "particle_velocity", "impulse", "energy", "max_tip_deflection",

@@ -6,6 +6,10 @@ import sys
 
 import numpy as np
 import pytest
+
+from bladestrike import PAPER_BEAM
+from bladestrike.commands.cli import main
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, eigenvalue_error_bound, free_response_bound, harmonic_rounding
 from reference import (
     contact_strike,
@@ -16,10 +20,6 @@ from reference import (
     restitution_free_response,
     stiffness,
 )
-
-from bladestrike import PAPER_BEAM
-from bladestrike.commands.cli import main
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 
 #: The paper's beam with its 7 modes (the CLI's defaults).
 N = 7

@@ -12,6 +12,12 @@ import math
 
 import numpy as np
 import pytest
+
+from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
+from bladestrike.kernels.contact import contact_damping_ratio, kelvin_voigt_restitution
+from bladestrike.model.impact import ImpactModel
+from bladestrike.model.modes import mode_shapes
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS
 from reference import (
     contact_strike,
@@ -20,13 +26,6 @@ from reference import (
     wall_damping_ratio,
     wall_restitution,
 )
-
-from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.kernels.contact import contact_damping_ratio, kelvin_voigt_restitution
-from bladestrike.model.impact import ImpactModel
-from bladestrike.model.modes import mode_shapes
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
-
 
 #: DOP853's relative tolerance in reference.contact_strike.
 IVP_RTOL = 1e-12

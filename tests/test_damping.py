@@ -9,6 +9,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
+from bladestrike.kernels.free_response import spectrum
+from bladestrike.kernels.peak import peak_abs
+from bladestrike.model.modes import mode_shapes
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, harmonic_rounding, peak_noise
 from reference import (
     dense_max_abs,
@@ -17,12 +22,6 @@ from reference import (
     post_impact_state,
     wall_damping_ratio,
 )
-
-from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.kernels.free_response import spectrum
-from bladestrike.kernels.peak import peak_abs
-from bladestrike.model.modes import mode_shapes
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 
 #: DOP853's relative tolerance in the solve_ivp references of this file.
 IVP_RTOL = 1e-12
@@ -113,7 +112,7 @@ def test_damped_strike_against_solve_ivp(case):
     samples = int(window * sol.frequencies.max() / (2 * np.pi) * 100) + 2001
     for value, t_max, row in ((r.max_tip_deflection, r.time_of_max, tip_row),
                               (r.max_root_moment, r.time_of_max_root_moment, root_row)):
-        ref_max, ref_t = dense_max_abs(lambda t: row @ ivp.sol(t)[:n], window, samples)
+        ref_max, ref_t = dense_max_abs(lambda t, row=row: row @ ivp.sol(t)[:n], window, samples)
         # DOP853's global error <= steps * rtol (local errors not amplified by a stable
         # linear system), the engine's maxima certified to RTOL; the time of an isolated
         # maximum within sqrt(2 delta y / |y''|), y'' from the reference's dense output.

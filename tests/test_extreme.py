@@ -19,19 +19,19 @@ import math
 
 import numpy as np
 import pytest
+
+from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bounds import EPS, eigenvalue_error_bound, harmonic_rounding, peak_noise
 from reference import (
     cantilever_root_mp,
     dense_max_abs,
+    harmonic_max_abs,
     harmonic_sum,
     integrate,
-    harmonic_max_abs,
     output_harmonics,
     post_impact_state,
     taylor_output,
 )
-
-from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 
 #: The kernel's default peak tolerance (bladestrike.validation.DEFAULT_PEAK_RTOL).
 RTOL = 1e-6

@@ -246,7 +246,7 @@ def test_kelvin_voigt_closed_form_matches_schwager_poschel():
         wd = math.sqrt(w0**2 - beta**2)
         sp = (math.pi - math.atan(2 * beta * wd / (wd**2 - beta**2))) / wd
         assert tc == pytest.approx(sp, rel=1e-13)
-        assert J == pytest.approx(m * (v0 - vrel), rel=1e-15)
+        assert pytest.approx(m * (v0 - vrel), rel=1e-15) == J
         if zeta == 0.0:
             assert tc == pytest.approx(math.pi * math.sqrt(m / k), rel=1e-15)
             assert vrel == pytest.approx(-v0, rel=1e-14)

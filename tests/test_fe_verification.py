@@ -18,14 +18,11 @@ first 0.1 s, which converges, is.
 import math
 import warnings
 
-import pytest
-from fe_beam import FEBeam
-from fe_beam import strike as fe_strike
-
-from reference import wall_damping_ratio
-
 from bladestrike import Beam, LinearValidityWarning, rotating_solution, strike
 from bladestrike.model.impact import ImpactModel
+from fe_beam import FEBeam
+from fe_beam import strike as fe_strike
+from reference import wall_damping_ratio
 
 
 def _modal(direction, hub, location, mass, e, k, vm, window, modes):

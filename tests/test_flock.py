@@ -8,15 +8,15 @@ distribution, and a resumed run against an uninterrupted one.
 import numpy as np
 import pandas as pd
 import pytest
-from bounds import EPS
 from scipy import stats
 
 from bladestrike import PAPER_BEAM, rotating_solution
 from bladestrike.campaign import read_campaign, read_strikes, run_campaign
 from bladestrike.commands.cli import main
-from bladestrike.scene.sampling import draw, draw_flock
 from bladestrike.scene.parsing import parse_scene
+from bladestrike.scene.sampling import draw, draw_flock
 from bladestrike.strikes.sequence import sequence_many
+from bounds import EPS
 
 COLUMNS = ["strikes", "contacts", "impulse", "particle_velocity", "max_tip_deflection",
            "time_of_max", "recontact_truncated", "energy"]

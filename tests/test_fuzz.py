@@ -26,8 +26,8 @@ from hypothesis import strategies as st
 
 from bladestrike import validation
 from bladestrike.commands.cli import main
-from bladestrike.kernels.peak import GRID_PER_PERIOD
 from bladestrike.commands.paper import compute_table, load_figure_scene
+from bladestrike.kernels.peak import GRID_PER_PERIOD
 from bladestrike.scene.parsing import parse_scene
 
 #: Examples per test. BLADESTRIKE_FUZZ=N explores N random (not derandomized) examples

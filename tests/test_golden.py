@@ -13,7 +13,8 @@ PERTURBED times their column's largest magnitude: 50 times that change.
 
 The maxima of the free response and their times are returned by the certified peak search
 only to its tolerance: a faster search (the low-mode screen) may land on another point of
-the same peak, or on another peak as high. Their comparison follows from the search's certificate (kernels/peak.py): a returned
+the same peak, or on another peak as high. Their comparison follows from the search's certificate
+(kernels/peak.py): a returned
 maximum M is within e0 (at most noise / 2) of a value |y| takes and max|y| <= M (1 + rtol)
 + noise, noise = ROUNDOFF_FACTOR n eps sum_k R_k. Two certified values M_old, M_new of one
 maximum therefore differ by at most

@@ -1,4 +1,5 @@
-"""The restitution impact (paper eqs. 10-18) against a direct linear solve and closed-form limits."""
+"""The restitution impact (paper eqs. 10-18) against a direct linear solve and closed-form
+limits."""
 
 import numpy as np
 import pytest
@@ -48,7 +49,8 @@ def test_restitution_with_moving_beam_and_particle(direction, location, mass, e,
     J = ref["impulse"]
     assert r["impulse"][0] == pytest.approx(J, abs=rel_j * J + solve)
     assert r["particle_velocity"][0] == pytest.approx(
-        ref["particle_velocity"], abs=rel_j * J / mass + solve + EPS * abs(ref["particle_velocity"]))
+        ref["particle_velocity"], abs=rel_j * J / mass + solve + EPS *
+        abs(ref["particle_velocity"]))
     qdot, vb_after = _after(sol, location, r)
     # qdot+ = qdot - J M^-1 phi, formed in the modes: V V^T M = I to 3 n eps ||V||^2 ||M||.
     M = sol.quad.M
@@ -86,7 +88,8 @@ def test_mass_limits_eqs_17_18(e, location):
     # eq. 17: m -> 0: v_m+ = (1 + e) omega (r + a); m -> inf: v_m+ = 0
     assert tiny["particle_velocity"][0] == pytest.approx((1 + e) * v, rel=1e-12 * g + rnd)
     assert abs(huge["particle_velocity"][0]) <= (1 + e) * v / (1e12 * g) * (1 + rnd)
-    # eq. 18: m -> 0: J = 0 (J / m -> (1 + e) v); m -> inf: J = rho L omega (r + a) (1 + e) / sum phi^2
+    # eq. 18: m -> 0: J = 0 (J / m -> (1 + e) v); m -> inf: J = rho L omega (r + a) (1 + e) / sum
+    # phi^2
     assert tiny["impulse"][0] / 1e-12 == pytest.approx((1 + e) * v, rel=1e-12 * g + rnd)
     assert huge["impulse"][0] == pytest.approx((1 + e) * v / g, rel=1 / (1e12 * g) + rnd)
 

@@ -9,6 +9,7 @@ from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.kernels.free_response import spectrum
 from bladestrike.kernels.peak import peak_abs
 from bladestrike.model.modes import mode_shapes
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, harmonic_rounding, peak_noise
 from reference import (
     dense_max_abs,
@@ -17,8 +18,6 @@ from reference import (
     output_harmonics,
     post_impact_state,
 )
-
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 
 #: reference.integrate's relative tolerance (DOP853).
 IVP_RTOL = 1e-12
@@ -31,7 +30,8 @@ def undamped(freq):
 def _harmonic(a, b, freq):
     def f(t):
         t = np.atleast_1d(t)
-        return (a[:, None] * np.cos(freq[:, None] * t) + b[:, None] * np.sin(freq[:, None] * t)).sum(0)
+        return (a[:, None] * np.cos(freq[:, None] * t) + b[:, None] * np.sin(freq[:, None] *
+        t)).sum(0)
     return f
 
 
@@ -149,7 +149,8 @@ def test_strike_against_solve_ivp(case):
     # kappa (n + 2) eps, doubled in a quadratic form; the kernel's modal sum departs from
     # the quadratic form by V^T M V - I (3 n eps, bounds.eigenvalue_error_bound), and both
     # sums of n^2 products by n eps each.
-    energy = 0.5 * ref["qdot"] @ sol.quad.M @ ref["qdot"] + 0.5 * ref["q"] @ sol.stiffness @ ref["q"]
+    energy = (0.5 * ref["qdot"] @ sol.quad.M @ ref["qdot"]
+              + 0.5 * ref["q"] @ sol.stiffness @ ref["q"])
     energy_rtol = (2 * ref["condition"] * (n + 2) + 5 * n) * EPS
     assert r.energy == pytest.approx(energy, rel=energy_rtol)
     assert r.modal_energy().sum() == pytest.approx(energy, rel=energy_rtol)
@@ -316,7 +317,8 @@ def _assert_certified(peak, tau, a, b, spec, duration, ref, rtol):
     assert 0.0 <= tau <= duration
 
 
-@pytest.mark.parametrize("case", BEAM_STRIKES, ids=lambda c: "n{}-w{}-T{}-a{}-m{}-e{}-z{}".format(*c))
+@pytest.mark.parametrize("case", BEAM_STRIKES, ids=lambda c:
+"n{}-w{}-T{}-a{}-m{}-e{}-z{}".format(*c))
 def test_beam_strike_peaks_against_the_dense_reference(case):
     n, omega, duration, location, mass, restitution, zeta = case
     spec, a, b = _beam_response(n, omega, location, mass, restitution, zeta)

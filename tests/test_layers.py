@@ -136,14 +136,14 @@ def test_the_top_level_and_each_folder_stay_small():
     assert len(top) <= 8, [m.name for m in top]
     for info in pkgutil.iter_modules([str(PACKAGE)]):
         if info.ispkg:
-            inner = [m for m in pkgutil.iter_modules([str(PACKAGE / info.name)])]
+            inner = list(pkgutil.iter_modules([str(PACKAGE / info.name)]))
             assert len(inner) <= 15, (info.name, len(inner))
 
 
 @pytest.mark.parametrize("module", _modules(PACKAGE / "kernels", "bladestrike.kernels."),
                          ids=lambda m: m.__name__)
 def test_a_kernels_module_imports_only_kernels_and_the_jit_policy(module):
-    for level, name, names in _imports(module):
+    for level, name, _ in _imports(module):
         if level == 0:
             assert not name.startswith("bladestrike"), (module.__name__, name)
             assert name.split(".")[0] in {"math", "numpy", "numba"}, (module.__name__, name)

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike_many
-from bladestrike.strikes import location_table
-from bladestrike.kernels.peak import peak_tables, workspace
 from bladestrike.kernels.location_table import rest_peak
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
-from bladestrike.strikes.threads import on_threads
+from bladestrike.kernels.peak import peak_tables, workspace
+from bladestrike.strikes import location_table
 from bladestrike.strikes.free_response import output_coefficients, solution_spectrum
+from bladestrike.strikes.threads import on_threads
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, peak_noise
 
 #: Strikes of a test batch: the fewest that use the table.

@@ -12,13 +12,13 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
-from bounds import EPS, eigen_pair_errors, free_response_bound
-from reference import mode_row, modal_matrices, restitution_free_response, textbook_modes
 
 from bladestrike import PAPER_BEAM
 from bladestrike.commands.cli import main
 from bladestrike.commands.paper import SCENES_DIR, load_figure_scene
 from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
+from bounds import EPS, eigen_pair_errors, free_response_bound
+from reference import modal_matrices, mode_row, restitution_free_response, textbook_modes
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: The tables are written with float_format "%.10g": half a unit of the 10th significant

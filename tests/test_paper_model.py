@@ -5,8 +5,8 @@ the contact model's, not the rigid impact's."""
 import pytest
 
 from bladestrike import Beam, rotating_solution, strike
-from bladestrike.model.impact import ImpactModel
 from bladestrike.commands.paper import compute_table, load_figure_scene
+from bladestrike.model.impact import ImpactModel
 
 FIGURE = """
 [figure]

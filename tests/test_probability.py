@@ -22,10 +22,17 @@ from scipy import stats
 from bladestrike.campaign import read_probability, run_campaign
 from bladestrike.campaign.rows import outputs_at
 from bladestrike.commands.cli import main
-from bladestrike.risk.probability import _Model, crude_mc, importance_sampling, parse_event, scene_probability, subset_simulation
-from bladestrike.scene.sampling import PARAMETERS
-from bladestrike.scene.parsing import parse_scene
+from bladestrike.risk.probability import (
+    _Model,
+    crude_mc,
+    importance_sampling,
+    parse_event,
+    scene_probability,
+    subset_simulation,
+)
 from bladestrike.risk.sensitivity import random_inputs
+from bladestrike.scene.parsing import parse_scene
+from bladestrike.scene.sampling import PARAMETERS
 
 
 class Linear:
@@ -230,7 +237,7 @@ def test_out_holds_every_evaluated_strike_and_the_result(scene, recorded, method
 def test_out_levels_of_subset_simulation(recorded):
     _, r, _, rows, _ = recorded["subset"]
     size = OUT_OPTIONS["size"]
-    for run, g in rows.groupby("run"):
+    for _, g in rows.groupby("run"):
         assert (g["level"] == 0).sum() == size          # the run's standard normal points
         assert np.all(np.diff(g["level"]) >= 0)         # levels in evaluation order
     last = rows[rows["run"] == rows["run"].max()]

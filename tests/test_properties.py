@@ -15,11 +15,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bounds import EPS
-
 from bladestrike import Beam, response_series, rotating_solution, strike_many
 from bladestrike.kernels.modes import eval_phi_at
 from bladestrike.model.modes import mode_table
+from bounds import EPS
 
 beams = st.builds(
     Beam,
@@ -56,7 +55,6 @@ def test_restitution_momentum_and_energy(beam, n, gamma, direction, where, log_m
     qdot = sol.vectors @ r["modal"][0, 1]                      # qdot+ = V etadot0
     j = r["impulse"][0]
     vm_after = r["particle_velocity"][0]
-    scale = abs(vb) + abs(vm) + 1.0
     if vb <= vm:                                               # no approach: no impact
         assert j == 0.0 and vm_after == vm
         return

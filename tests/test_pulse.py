@@ -10,14 +10,13 @@ import math
 
 import numpy as np
 import pytest
-from bounds import EPS
-from reference import modal_matrices, mode_row, pulse_strike
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
-from bladestrike.model.impact import ImpactModel
 from bladestrike.kernels.pulse import projectile_length
+from bladestrike.model.impact import ImpactModel
 from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
-
+from bounds import EPS
+from reference import modal_matrices, mode_row, pulse_strike
 
 #: DOP853's relative tolerance in reference.pulse_strike.
 IVP_RTOL = 1e-12

@@ -18,11 +18,11 @@ from scipy import stats
 from bladestrike.campaign import campaign_provenance, read_campaign, run_campaign
 from bladestrike.commands.cli import main
 from bladestrike.risk.figures import campaign_figure, curve_points, plotted_columns
-from bladestrike.scene.sampling import BLOCK
-from bladestrike.scene.parsing import parse_scene
 from bladestrike.risk.sensitivity import scene_sensitivity
-from bladestrike.risk.summary import campaign_summary
 from bladestrike.risk.statistics import replicate_blocks
+from bladestrike.risk.summary import campaign_summary
+from bladestrike.scene.parsing import parse_scene
+from bladestrike.scene.sampling import BLOCK
 
 SCENE = """
 [model]

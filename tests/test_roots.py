@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+
+from bladestrike.kernels.roots import FOUND, GAP_ROUNDOFF, GAVE_UP, NONE, first_root, stack_buffer
 from bounds import EPS, root_tolerance
 from reference import exp_sum_gap as _g
 from reference import first_sign_change as _reference
-
-from bladestrike.kernels.roots import FOUND, GAP_ROUNDOFF, GAVE_UP, NONE, first_root, stack_buffer
 
 
 @pytest.mark.parametrize("seed", range(12))

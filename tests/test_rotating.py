@@ -3,10 +3,10 @@
 import mpmath
 import numpy as np
 import pytest
-from bounds import EPS, eigenvalue_error_bound
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution
 from bladestrike.model.modes import cantilever_roots
+from bounds import EPS, eigenvalue_error_bound
 
 #: Unit beam: sqrt(rho L^4 / EI) = 1 s, so omega [rad/s] is the dimensionless speed gamma
 #: and the frequencies [rad/s] are the dimensionless frequencies of the tables.

@@ -204,8 +204,8 @@ def test_load_scene_names_the_file(tmp_path):
 def test_shipped_campaign_scenes_are_valid_and_run(path, tmp_path):
     import warnings
 
-    from bladestrike.model.blade import StructuralTwistWarning
     from bladestrike.campaign import read_campaign, run_campaign
+    from bladestrike.model.blade import StructuralTwistWarning
 
     with warnings.catch_warnings():
         # A real blade's twist is not modelled, and its reader says so (tests/test_blade.py).

@@ -7,10 +7,16 @@ import warnings
 
 import numpy as np
 import pytest
-from bounds import EPS
 
 from bladestrike.commands.cli import main
-from bladestrike.risk.sensitivity import bootstrap_intervals, centred, cross_matrices, saltelli_matrices, sobol_indices
+from bladestrike.risk.sensitivity import (
+    bootstrap_intervals,
+    centred,
+    cross_matrices,
+    saltelli_matrices,
+    sobol_indices,
+)
+from bounds import EPS
 
 A_ISHIGAMI, B_ISHIGAMI = 7.0, 0.1
 

@@ -14,8 +14,8 @@ import pytest
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.model.impact import ImpactModel, Recontact
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bladestrike.strikes.sequence import sequence_many
+from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS
 from ivp_sequence import simulate
 

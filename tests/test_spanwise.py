@@ -1,4 +1,5 @@
-"""Spanwise outputs (bladestrike.strikes.spanwise): bending moment, strain and stress along the span,
+"""Spanwise outputs (bladestrike.strikes.spanwise): bending moment, strain and stress along the
+span,
 root shear, held to dense x-t evaluations of the modal sum with the textbook eigenfunctions
 (tests/reference.py, mpmath) and numpy sin/cos, and to the inertial form of the shear."""
 
@@ -209,9 +210,8 @@ def test_bad_spanwise_requests_are_refused():
 
 
 def test_scenes_ask_for_spanwise_columns():
-    from test_scene import scene_text
-
     from bladestrike.scene.parsing import parse_scene
+    from test_scene import scene_text
 
     cols = '["max_bending_moment", "bending_moment_location", "max_root_shear"]'
     scene = parse_scene(scene_text({"outputs.columns": cols}))

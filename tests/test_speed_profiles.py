@@ -21,12 +21,16 @@ import reference
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike_many
 from bladestrike.campaign.rows import compute_rows
 from bladestrike.commands.cli import main
-from bladestrike.model.speed_profiles import parse_profile, ramp, spin_up, table
 from bladestrike.model.quadrature import quadratures
 from bladestrike.model.rotating import critical_speed, stiffness_matrix
-from bladestrike.scene.parsing import parse_scene
+from bladestrike.model.speed_profiles import parse_profile, ramp, spin_up, table
 from bladestrike.model.stretch import tip_stretch
-from bladestrike.strikes.changing_speed import integrated_strikes, profile_strike_many, system_arrays
+from bladestrike.scene.parsing import parse_scene
+from bladestrike.strikes.changing_speed import (
+    integrated_strikes,
+    profile_strike_many,
+    system_arrays,
+)
 from bounds import EPS, magnus_error_bound, output_norm
 
 #: Relative accuracy of the DOP853 reference at rtol 1e-12 (its tolerance, with a factor

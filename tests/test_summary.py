@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from bounds import EPS
 from scipy import optimize, stats
 
 from bladestrike.campaign import run_campaign
 from bladestrike.commands.cli import main
-from bladestrike.scene.parsing import parse_scene
 from bladestrike.risk.statistics import rqmc_interval, wilson_interval
 from bladestrike.risk.summary import summarize
+from bladestrike.scene.parsing import parse_scene
+from bounds import EPS
 
 OUTPUTS = ["impulse", "max_tip_deflection", "time_of_max"]
 N = 6000
@@ -168,7 +168,7 @@ def test_wilson_at_k_zero_and_k_n(n):
     # Closed forms of the roots: k = 0 gives [0, z^2 / (n + z^2)], k = n gives [n / (n + z^2), 1].
     z2 = stats.norm.ppf(0.975) ** 2
     lo, hi = wilson_interval(0, n)
-    assert lo == pytest.approx(0.0, abs=16 * EPS) and 0.0 <= lo
+    assert lo == pytest.approx(0.0, abs=16 * EPS) and lo >= 0.0
     assert hi == pytest.approx(z2 / (n + z2), rel=16 * EPS) and hi < 1.0
     lo, hi = wilson_interval(n, n)
     assert lo == pytest.approx(n / (n + z2), rel=16 * EPS) and lo > 0.0

@@ -12,14 +12,14 @@ import warnings
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from reference import cantilever_root_mp
 from scipy.integrate import quad
 
 from bladestrike import Beam, LinearValidityWarning, rotating_solution, strike, strike_many
 from bladestrike.campaign import read_campaign, run_campaign
 from bladestrike.commands.cli import main
-from bladestrike.scene.parsing import parse_scene
 from bladestrike.risk.summary import campaign_summary, format_summary
+from bladestrike.scene.parsing import parse_scene
+from reference import cantilever_root_mp
 
 L = 5.0
 

@@ -155,7 +155,7 @@ OUTPUT_COLUMNS = tuple(c.name for c in COLUMNS.values() if not c.input)
 
 def _per_strike(name, description, slot=None):
     # A per-strike column: dtype and unit are those of the campaign column of that name.
-    base = COLUMNS[name] if name in COLUMNS else None
+    base = COLUMNS.get(name)
     dtype, unit = (base.dtype, base.unit) if base else ("int64", "1")
     return Column(name, dtype, unit, description, input=slot is None, slot=slot)
 

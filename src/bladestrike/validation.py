@@ -73,7 +73,8 @@ PEAK_RTOL_RANGE = (1e-12, 1e-1)
 #: Default peak-search relative tolerance (see :mod:`bladestrike.kernels.peak`).
 DEFAULT_PEAK_RTOL = 1e-6
 
-#: Relative step tolerance of the changing-speed integrator (:mod:`bladestrike.kernels.changing_speed`):
+#: Relative step tolerance of the changing-speed integrator
+# (:mod:`bladestrike.kernels.changing_speed`):
 #: the local errors of a segment sum to at most tol times its energy-norm scale. Below
 #: 1e-10 the step count grows past 10^5 per second of a typical window (h ~ tol^(1/2)); above
 #: 1e-2 the error is no longer small.

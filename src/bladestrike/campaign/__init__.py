@@ -11,9 +11,16 @@ Data flows one way: rows <- parquet <- run, and distributed (called by run) uses
 evaluations uses parquet and run.
 """
 
-from .parquet import (campaign_exposure, campaign_provenance, campaign_sampler, is_complete,
-                      is_sequence, read_campaign, read_strikes)
 from .evaluations import read_probability
+from .parquet import (
+                      campaign_exposure,
+                      campaign_provenance,
+                      campaign_sampler,
+                      is_complete,
+                      is_sequence,
+                      read_campaign,
+                      read_strikes,
+)
 from .rows import compute_rows
 from .run import DEFAULT_CHUNK, run_campaign
 

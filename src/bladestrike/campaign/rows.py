@@ -11,11 +11,11 @@ Dask give the same rows.
 import numpy as np
 
 from ..model.rotating import rotating_solution
+from ..outputs import COLUMNS, INPUT_COLUMNS, SPEED_COLUMNS, STRIKE_COLUMNS
 from ..scene.sampling import draw, draw_flock
 from ..strikes.batch import strike_many
-from ..strikes.sequence import sequence_many
-from ..outputs import COLUMNS, INPUT_COLUMNS, SPEED_COLUMNS, STRIKE_COLUMNS
 from ..strikes.changing_speed import profile_strike_many, speed_columns
+from ..strikes.sequence import sequence_many
 
 
 def _solution(scene, omega):
@@ -142,7 +142,8 @@ def _sequence_rows(scene, seed, start, stop, p, cols, out):
         r = sequence_many(_solution(scene, omega), sub, strikes["arrival"][sel],
                           strikes["location"][sel], strikes["mass"][sel],
                           strikes["restitution"][sel], scene.particle_velocity,
-                          time=p["time"][idx], window=scene.window, peak_rtol=scene.peak_rtol, peaks=scene.peaks,
+                          time=p["time"][idx], window=scene.window, peak_rtol=scene.peak_rtol,
+                          peaks=scene.peaks,
                           recontact=scene.recontact, linear_limit=scene.linear_limit,
                           impact=scene.impact, damping=scene.damping)
         for c in scene.columns:

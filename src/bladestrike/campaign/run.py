@@ -12,13 +12,20 @@ import shutil
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 from .._version import __version__
-from ..scene.sampling import BLOCK
 from ..scene.parsing import seed_value, strike_count
-from .parquet import (MANIFEST, SUCCESS, arrow_schema, chunk_name, chunk_rows, chunk_table,
-                      write_chunk)
+from ..scene.sampling import BLOCK
+from .parquet import (
+    MANIFEST,
+    SUCCESS,
+    arrow_schema,
+    chunk_name,
+    chunk_rows,
+    chunk_table,
+    write_chunk,
+)
 from .rows import draw_rows
 from .store import Store
 
@@ -164,7 +171,7 @@ def _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done):
 
 def utc_now():
     """The time now, UTC, as ISO 8601 to the second (``2026-12-16T09:30:00+00:00``)."""
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return datetime.now(UTC).isoformat(timespec="seconds")
 
 
 def check_same_run(out, old, manifest, needs):

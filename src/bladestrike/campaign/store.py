@@ -11,6 +11,7 @@ the copy is complete).
 A :class:`Store` pickles as its URL, so Dask workers open the same directory themselves.
 """
 
+import contextlib
 import os
 import uuid
 
@@ -139,7 +140,5 @@ class Store:
         self._discard(self.path(name))
 
     def _discard(self, path):
-        try:
+        with contextlib.suppress(OSError):      # FileNotFoundError included
             self.fs.delete_file(path)
-        except (FileNotFoundError, OSError):
-            pass

@@ -38,10 +38,10 @@ Tables:
 """
 
 import math
-from dataclasses import dataclass
 import os
 import platform
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -51,8 +51,8 @@ from ..model.impact import ImpactModel
 from ..model.modes import mode_shapes
 from ..model.rotating import rotating_solution
 from ..scene.shipped import shipped_scene
-from ..validation import CONTACT_MIN_RESTITUTION, DEFAULT_PEAK_RTOL
 from ..strikes.batch import strike_many
+from ..validation import CONTACT_MIN_RESTITUTION, DEFAULT_PEAK_RTOL
 
 #: The standard benchmark scene, shipped with the package (campaigns/bench.toml in a checkout).
 BENCH_SCENE = shipped_scene("bench.toml")
@@ -452,8 +452,8 @@ def profile_reference(beam, n, profile, t_strike, window, location, mass, restit
 
 def _profile_table(tolerances, repeats):
     # The ``speed_profile`` table (module docstring).
-    from ..model.beam import PAPER_BEAM
     from ..kernels.changing_speed import march
+    from ..model.beam import PAPER_BEAM
     from ..model.speed_profiles import ramp, spin_up
     from ..strikes.changing_speed import profile_strike_many, system_arrays
 
@@ -466,7 +466,7 @@ def _profile_table(tolerances, repeats):
     rows = []
     system, static = system_arrays(PAPER_BEAM, 7, "chordwise")
     for tol in tolerances:
-        def one():
+        def one(tol=tol):
             return profile_strike_many(*args, time=c["time"], window=c["window"],
                                        step_tol=tol, peak_rtol=1e-9, peaks=("tip",),
                                        columns=("tip_before_impact",))

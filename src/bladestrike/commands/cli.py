@@ -343,8 +343,8 @@ def _speed_profile(args):
 
 def _cmd_profile_strike(args, profile):
     # `strike` under a speed profile: the changing-speed integrator (restitution only).
-    from ..outputs import COLUMNS, STRIKE_JSON_KEYS
     from ..model.rotating import rotating_solution
+    from ..outputs import COLUMNS, STRIKE_JSON_KEYS
     from ..strikes.changing_speed import profile_strike_many
 
     if args.impact != "restitution" or args.recontact or args.damping != [DEFAULT_DAMPING]:
@@ -378,8 +378,8 @@ def _cmd_profile_strike(args, profile):
 
 def _cmd_strike(args):
     from ..model.impact import ImpactModel, Recontact
-    from ..outputs import COLUMNS, STRIKE_JSON_KEYS
     from ..model.rotating import rotating_solution
+    from ..outputs import COLUMNS, STRIKE_JSON_KEYS
     from ..strikes.single import strike
 
     profile = _speed_profile(args)
@@ -491,8 +491,8 @@ def _add_sensitivity(sub):
 
 
 def _cmd_sensitivity(args):
-    from ..scene.parsing import load_scene
     from ..risk.sensitivity import format_sensitivity, plot_sensitivity, scene_sensitivity
+    from ..scene.parsing import load_scene
 
     s = scene_sensitivity(load_scene(args.scene), args.output, args.samples, args.seed,
                           args.bootstrap)
@@ -502,8 +502,13 @@ def _cmd_sensitivity(args):
 
 
 def _add_probability(sub):
-    from ..risk.probability import (DEFAULT_LEVEL_SIZE, DEFAULT_MAX_STRIKES, DEFAULT_METHOD,
-                              DEFAULT_TARGET_COV, METHODS)
+    from ..risk.probability import (
+        DEFAULT_LEVEL_SIZE,
+        DEFAULT_MAX_STRIKES,
+        DEFAULT_METHOD,
+        DEFAULT_TARGET_COV,
+        METHODS,
+    )
 
     p = sub.add_parser("probability", help="probability per strike that an output exceeds a "
                                            "value: subset simulation, importance sampling, MC")
@@ -544,9 +549,8 @@ def _cmd_probability(args):
 
 
 def _cmd_paper(args):
-    from .paper import reproduce
-
     from ..strikes.result import LinearValidityWarning
+    from .paper import reproduce
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LinearValidityWarning)
@@ -562,8 +566,8 @@ def _cmd_paper(args):
 
 
 def _cmd_bench(args):
-    from .bench import BENCH_SCENE, format_tables, run_bench, write_bench
     from ..scene.parsing import load_scene
+    from .bench import BENCH_SCENE, format_tables, run_bench, write_bench
 
     scene = load_scene(args.scene if args.scene is not None else BENCH_SCENE)
     strikes = None if args.strikes is None else validation.integer("strikes", args.strikes,

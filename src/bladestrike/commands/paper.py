@@ -28,8 +28,8 @@ import numpy as np
 from .. import validation
 from ..atomic import atomic_path
 from ..model.beam import Beam
-from ..outputs import COLUMNS
 from ..model.rotating import rotating_solution
+from ..outputs import COLUMNS
 from ..scene.parsing import Model, parse_beam, parse_model
 from ..scene.shipped import shipped_scene
 from ..strikes.single import strike
@@ -282,7 +282,8 @@ def plot_table(scene, table, path):
             ax.set_ylabel(_label(outs[0]), color="C0")
             if par == "mass" and outs[0] == "particle_velocity":
                 s = scene.strike
-                limit = (1 + s["restitution"]) * s["omega"] * (scene.beam.hub_radius + s["location"])
+                limit = ((1 + s["restitution"]) * s["omega"]
+                         * (scene.beam.hub_radius + s["location"]))
                 ax.axhline(limit, color="k", ls="--", lw=0.8,
                            label=f"m -> 0 limit (eq. 17): {limit:g} m/s")
                 ax.legend()

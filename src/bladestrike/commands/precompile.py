@@ -25,8 +25,8 @@ PARTS = IMPACT_MODELS + ("sequence", "series", "spanwise")
 
 
 def _strike(model):
-    from ..strikes.location_table import MIN_STRIKES
     from ..strikes.batch import strike_many
+    from ..strikes.location_table import MIN_STRIKES
     from ..strikes.single import strike
 
     sol = rotating_solution(PAPER_BEAM, 3, 5.0)

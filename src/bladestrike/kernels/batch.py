@@ -28,14 +28,26 @@ so a strike's values do not depend on the number of threads.
 """
 
 import numpy as np
+
 from .._jit import inline_kernel, kernel
 from .free_response import advance, vibration_energy
-from .layouts import (MODEL_HUB_RADIUS, MODEL_LENGTH, MODEL_OMEGA, MODEL_RIGID,
-                      OUT_BEAM_VELOCITY, OUT_CONTACT_DURATION, OUT_ENERGY, OUT_IMPULSE,
-                      OUT_PARTICLE_VELOCITY, OUT_PEAKS, STRIKE_LOCATION, STRIKE_VELOCITY)
+from .layouts import (
+    MODEL_HUB_RADIUS,
+    MODEL_LENGTH,
+    MODEL_OMEGA,
+    MODEL_RIGID,
+    OUT_BEAM_VELOCITY,
+    OUT_CONTACT_DURATION,
+    OUT_ENERGY,
+    OUT_IMPULSE,
+    OUT_PARTICLE_VELOCITY,
+    OUT_PEAKS,
+    STRIKE_LOCATION,
+    STRIKE_VELOCITY,
+)
+from .location_table import rest_peak
 from .modes import modal_point, transpose_times
 from .peak import table_buffers, window_peak, workspace
-from .location_table import rest_peak
 
 #: Fewest strikes of a range run on one thread (its work buffers are allocated once per
 #: range: allocation inside the strike loop would make the threads contend for the

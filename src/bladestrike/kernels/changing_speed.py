@@ -44,14 +44,25 @@ import math
 import numpy as np
 
 from .._jit import kernel
-from .layouts import (MODEL_HUB_RADIUS, MODEL_LENGTH, MODEL_RIGID, OUT_BEAM_VELOCITY,
-                      OUT_CONTACT_DURATION, OUT_ENERGY, OUT_IMPULSE, OUT_PARTICLE_VELOCITY,
-                      OUT_PEAKS, STRIKE_LOCATION, STRIKE_MASS, STRIKE_RESTITUTION,
-                      STRIKE_VELOCITY)
+from .layouts import (
+    MODEL_HUB_RADIUS,
+    MODEL_LENGTH,
+    MODEL_RIGID,
+    OUT_BEAM_VELOCITY,
+    OUT_CONTACT_DURATION,
+    OUT_ENERGY,
+    OUT_IMPULSE,
+    OUT_PARTICLE_VELOCITY,
+    OUT_PEAKS,
+    STRIKE_LOCATION,
+    STRIKE_MASS,
+    STRIKE_RESTITUTION,
+    STRIKE_VELOCITY,
+)
 from .modes import eval_phi_at
 from .peak import buffered_peak, table_buffers
-from .speed_profiles import profile_speed
 from .restitution import restitution_impulse
+from .speed_profiles import profile_speed
 
 #: Largest step, as a fraction of the profile piece it lies in and of the segment.
 MAX_STEP_FRACTION = 0.25

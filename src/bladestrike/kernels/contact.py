@@ -32,7 +32,8 @@ N = n + 1) in contact and z = (eta, eta') (N = n) when sticking; A = W diag(s) W
 beta = W^-1 z(0), and every linear quantity (the force, the
 tip deflection, the root moment) is Re sum_j g_j exp(s_j t).
 
-End of a phase: the first t > 0 where F = 0, certified by :func:`bladestrike.kernels.roots.first_root`
+End of a phase: the first t > 0 where F = 0, certified by
+:func:`bladestrike.kernels.roots.first_root`
 (a narrow dip of F below zero is found too: a stiff, heavily damped contact has them). The
 state there gives the beam's free response afterwards; the impulse is J = m (y'(t_e) -
 y'(0)). The maxima of the outputs during the phase are taken on a grid of
@@ -147,7 +148,8 @@ def contact_matrix(spec, p, mass, stiffness, damping):
     Parameters
     ----------
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`): Omega_k [rad/s], sigma_k [1/s].
+        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`): Omega_k [rad/s],
+        sigma_k [1/s].
     p : ndarray, shape (n,)
         Modal values at the contact point, V^T phi(a) [1].
     mass : float

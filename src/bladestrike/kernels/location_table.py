@@ -38,8 +38,18 @@ import numpy as np
 from .._jit import inline_kernel, kernel
 from .free_response import exp_phase
 from .modes import modal_point
-from .peak import (_EPS, _WORK_A, _WORK_B, ROUNDOFF_FACTOR, _advance, _derivatives,
-                   _peak_search, _polish_inline as _polish, _rotate, workspace)
+from .peak import (
+    _EPS,
+    _WORK_A,
+    _WORK_B,
+    ROUNDOFF_FACTOR,
+    _advance,
+    _derivatives,
+    _peak_search,
+    _rotate,
+    workspace,
+)
+from .peak import _polish_inline as _polish
 
 #: Node columns of the table's peaks: the upper bound U_j, the time tau_j [s], then the
 #: phasors exp(s_k tau_j) of its modes (real parts from NODE_PHASOR, imaginary parts n

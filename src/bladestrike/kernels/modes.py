@@ -16,7 +16,8 @@ the powers by one multiplication a mode and the small factors by their Taylor se
 (truncation below 3e-19 for |delta_i xi| <= 0.0184: terms to t^6 for cos, t^7 for sin and
 exp). Each multiplication rounds by a few units of the last place u, so mode i is within
 about 4 (i + 1) u of the formula evaluated exactly (measured against 40-digit arithmetic
-for 200 modes; tests/test_modes.py holds the bound (8 (i + 1) + 16) u), against about 2 b_i u ~ 6 (i + 1) u from rounding
+for 200 modes; tests/test_modes.py holds the bound (8 (i + 1) + 16) u), against about 2 b_i u ~ 6
+(i + 1) u from rounding
 the argument b_i xi of the direct evaluation.
 """
 

@@ -118,7 +118,8 @@ import math
 import numpy as np
 
 from .._jit import inline_kernel, kernel
-from .free_response import advance, amplitudes, exp_phase, phasor as _phasor
+from .free_response import advance, amplitudes, exp_phase
+from .free_response import phasor as _phasor
 
 #: Fine grid intervals per period of the fastest mode (at least; rounded up so that the
 #: coarsest stride divides the window's intervals).
@@ -227,7 +228,8 @@ def peak_tables(spec, duration):
     Parameters
     ----------
     spec : ndarray, shape (3, n)
-        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`), modes in ascending Omega_k.
+        Modal spectrum (:func:`bladestrike.kernels.free_response.spectrum`), modes in ascending
+        Omega_k.
     duration : float
         Window length [s].
 

@@ -42,8 +42,16 @@ import numpy as np
 from .._jit import kernel
 from .batch import approach_speed, clear_maxima, copy_state, finish_impact
 from .free_response import free_mode
-from .layouts import (PULSE_ASPECT, PULSE_DENSITY, PULSE_DURATION, PULSE_RECT, PULSE_SHAPE,
-                      STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY)
+from .layouts import (
+    PULSE_ASPECT,
+    PULSE_DENSITY,
+    PULSE_DURATION,
+    PULSE_RECT,
+    PULSE_SHAPE,
+    STRIKE_MASS,
+    STRIKE_RESTITUTION,
+    STRIKE_VELOCITY,
+)
 
 #: Grid steps per period of the fastest of the modes and the pulse.
 SAMPLES_PER_PERIOD = 16

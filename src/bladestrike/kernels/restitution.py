@@ -79,7 +79,8 @@ def restitution_strikes(lo, hi, params, spec, coef, horizon, strikes, p, inverse
     """Impact stage of a strike batch with the restitution model.
 
     Every impact model's stage takes the same arguments (:mod:`bladestrike.kernels.batch`):
-    the range lo .. hi - 1 of the strikes it computes, its parameter array ``params`` (none here: shape (0,)), the modal spectrum ``spec``, the
+    the range lo .. hi - 1 of the strikes it computes, its parameter array ``params`` (none here:
+    shape (0,)), the modal spectrum ``spec``, the
     output coefficients ``coef`` (2, n), the horizon [s] to which an impact phase is
     followed, the strikes, the outputs of :func:`bladestrike.kernels.batch.setup_batch`
     (``p``, ``inverse_mass``, ``ydot``, ``before``), and writes ``after`` (N, 2, n), the

@@ -36,7 +36,7 @@ def _frequency_equation(x):
     return math.cos(x) + 1.0 / math.cosh(x)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _roots(n):
     roots = np.empty(n)
     for i in range(n):
@@ -79,7 +79,7 @@ def cantilever_roots(n):
     return _roots(int(n))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _mode_table(n):
     b = cantilever_roots(n)
     e = np.exp(-b)

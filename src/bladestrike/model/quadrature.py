@@ -50,14 +50,13 @@ counts how often they were really computed); :func:`quadratures` caches the moda
 """
 
 import functools
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import DEFAULT_DIRECTION
 from .blade import Blade
 from .modes import mode_shapes, mode_table
-from ..validation import DEFAULT_DIRECTION
 
 #: Gauss-Legendre points per panel.
 _POINTS_PER_PANEL = 20
@@ -92,7 +91,7 @@ def _gram(f, weight):
     return g
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def dimensionless_integrals(n):
     """The four dimensionless modal integral matrices for ``n`` modes.
 

@@ -1,7 +1,8 @@
 """Pictures of campaign results: one drawing for ``summary --plot`` and ``report``.
 
 :func:`campaign_figure` draws, for every floating-point output of a campaign, a row of two
-panels: its histogram (counts on a log axis), and its exceedance curve P(X > x) on a logarithmic probability axis
+panels: its histogram (counts on a log axis), and its exceedance curve P(X > x) on a logarithmic
+probability axis
 (the x axis too for a positive column spanning more than three decades), with the 95 %
 band of :func:`bladestrike.risk.statistics.exceedance` (Wilson, or randomised-QMC t
 under a quasi-random sampler) and the summary's thresholds marked with their intervals.

@@ -93,7 +93,7 @@ class _Model:
 
     def __call__(self, z, level=0, run=0):
         # ``level`` and ``run`` label the points in the record (module docstring).
-        from scipy.special import ndtr   # here: see summary.rqmc_interval
+        from scipy.special import ndtr  # here: see summary.rqmc_interval
 
         u = ndtr(z)
         inputs = {}

@@ -15,7 +15,8 @@ V = Var(f_A, f_B) (both samples pooled, population variance),
 
 n (d + 2) evaluations in all. The outputs are first centred by their mean over all the
 evaluations: the first-order estimator is not invariant under a shift of Y (its error
-grows with |E[Y]| / std(Y)), and centring removes that (SALib standardises the same way). A and B are the two halves of one scrambled Sobol' point set of
+grows with |E[Y]| / std(Y)), and centring removes that (SALib standardises the same way). A and B
+are the two halves of one scrambled Sobol' point set of
 2 d dimensions and n = 2^m points (scipy.stats.qmc.Sobol), mapped to the inputs through
 their inverse CDFs (:meth:`bladestrike.scene.sampling.Distribution.ppf`). The 95 % intervals are
 bootstrap percentile intervals: the n rows of (A, B, AB_1 .. AB_d) resampled with
@@ -165,8 +166,8 @@ def format_sensitivity(s):
              f"{'input':14s}{'first order':>14s}{'interval':>22s}{'total':>10s}{'interval':>22s}"]
     for name, v in s["inputs"].items():
         lines.append(f"{name:14s}{v['first_order']:14.4f}"
-                     f"{'[%.4f, %.4f]' % tuple(v['first_order_ci']):>22s}{v['total']:10.4f}"
-                     f"{'[%.4f, %.4f]' % tuple(v['total_ci']):>22s}")
+                     f"{'[{:.4f}, {:.4f}]'.format(*v['first_order_ci']):>22s}{v['total']:10.4f}"
+                     f"{'[{:.4f}, {:.4f}]'.format(*v['total_ci']):>22s}")
     return "\n".join(lines)
 
 

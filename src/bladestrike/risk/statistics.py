@@ -34,7 +34,7 @@ def wilson_bounds(k, n, confidence_level=0.95):
     """
     k = np.asarray(k, dtype=float)
     n = np.asarray(n, dtype=float)
-    from scipy.special import ndtri   # here: see rqmc_interval
+    from scipy.special import ndtri  # here: see rqmc_interval
 
     z = ndtri(0.5 + 0.5 * confidence_level)
     p = k / n

@@ -5,8 +5,7 @@ import math
 
 import numpy as np
 
-from ..campaign import (campaign_exposure, campaign_sampler, is_complete, is_sequence,
-                       read_campaign)
+from ..campaign import campaign_exposure, campaign_sampler, is_complete, is_sequence, read_campaign
 from ..outputs import COLUMNS
 from ..scene.sampling import BLOCK
 from .statistics import output_columns, parse_threshold, proportion, sampler_blocks

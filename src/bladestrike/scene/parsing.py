@@ -40,7 +40,8 @@ TOML schema (every key optional unless marked; unknown keys are refused):
     [outputs]  columns                               list of output names (required),
                strike_table (false: also write every strike of a sequence campaign)
     [exposure] strike_rate [strikes per hour], hours [h] (optional): summaries then give
-               exceedance frequencies per hour and over the hours (:mod:`bladestrike.scene.exposure`)
+               exceedance frequencies per hour and over the hours
+               (:mod:`bladestrike.scene.exposure`)
 
 The scene's text is kept verbatim: it goes into the Parquet metadata of every chunk (a
 blade's table enters the scene's digest, so that a resumed run notices a changed table).
@@ -53,15 +54,20 @@ from pathlib import Path
 
 from .. import validation
 from ..model.beam import Beam
-from ..model.blade import (TABLE_COLUMNS, blade_from_columns, read_elastodyn, read_table,
-                           section_check)
-from .exposure import Exposure, parse_exposure
+from ..model.blade import (
+    TABLE_COLUMNS,
+    blade_from_columns,
+    read_elastodyn,
+    read_table,
+    section_check,
+)
 from ..model.impact import ImpactModel, Recontact
-from ..outputs import COLUMNS, OUTPUT_COLUMNS, SPAN_SEARCHES, SPEED_COLUMNS, searches
-from ..model.speed_profiles import SpeedProfile, check_profile, parse_profile
 from ..model.rotating import check_speed_range, rotating_solution
-from .sampling import Flock, parse_distribution, parse_flock
+from ..model.speed_profiles import SpeedProfile, check_profile, parse_profile
 from ..model.stretch import tip_stretch
+from ..outputs import COLUMNS, OUTPUT_COLUMNS, SPAN_SEARCHES, SPEED_COLUMNS, searches
+from .exposure import Exposure, parse_exposure
+from .sampling import Flock, parse_distribution, parse_flock
 
 #: [beam] keys of a uniform beam, and the sources of a span-varying blade's table.
 _UNIFORM_KEYS = ("E", "I", "rho", "EA")
@@ -71,7 +77,8 @@ _SECTIONS = {
     "beam": ("length", "hub_radius") + _UNIFORM_KEYS + tuple(_BLADE_FILES) + TABLE_COLUMNS,
     "model": ("modes", "direction", "impact", "contact_stiffness", "pulse_shape",
               "pulse_duration", "projectile_density", "projectile_aspect", "peak_rtol",
-              "linear_limit", "damping", "recontact", "recontact_angle", "max_contacts", "step_tol"),
+              "linear_limit", "damping", "recontact", "recontact_angle", "max_contacts",
+              "step_tol"),
     "rotor": ("omega",),
     "window": ("duration",),
     "strikes": ("count", "seed", "sampler", "time", "location", "mass", "restitution",

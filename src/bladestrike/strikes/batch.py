@@ -32,7 +32,6 @@ from .free_response import model_array, output_coefficients
 from .spanwise import station_coefficients
 from .threads import on_threads
 
-
 #: Peak searches of the strike and sequence kernels (the default: all of them).
 PEAKS = SEARCHES
 

@@ -22,22 +22,36 @@ import math
 import numpy as np
 
 from .. import validation
-from ..model.impact import ImpactModel
 from ..kernels import layouts
-from ..kernels.changing_speed import (CONTROL_FLOOR, CONTROL_MAX_STEPS, CONTROL_RTOL, CONTROL_SIZE,
-                             CONTROL_TOL, CONTROL_WINDOW, MARCH_INDEFINITE, MARCH_OK, march,
-                             profile_strikes)
+from ..kernels.changing_speed import (
+    CONTROL_FLOOR,
+    CONTROL_MAX_STEPS,
+    CONTROL_RTOL,
+    CONTROL_SIZE,
+    CONTROL_TOL,
+    CONTROL_WINDOW,
+    MARCH_INDEFINITE,
+    MARCH_OK,
+    march,
+    profile_strikes,
+)
+from ..model.impact import ImpactModel
 from ..model.modes import mode_shapes, mode_table
-from ..outputs import SPEED_COLUMNS, kernel_columns
-from ..model.speed_profiles import check_profile
 from ..model.quadrature import quadratures
 from ..model.rotating import rotating_solution, stiffness_matrix
+from ..model.speed_profiles import check_profile
+from ..model.stretch import tip_stretch
+from ..outputs import SPEED_COLUMNS, kernel_columns
+from ..validation import (
+    DEFAULT_LINEAR_LIMIT,
+    DEFAULT_PARTICLE_VELOCITY,
+    DEFAULT_PEAK_RTOL,
+    DEFAULT_STEP_TOL,
+    DEFAULT_WINDOW,
+)
 from .batch import PEAKS, strike_many
 from .checks import validate_strikes
 from .threads import on_threads
-from ..model.stretch import tip_stretch
-from ..validation import (DEFAULT_LINEAR_LIMIT, DEFAULT_PARTICLE_VELOCITY, DEFAULT_PEAK_RTOL,
-                         DEFAULT_STEP_TOL, DEFAULT_WINDOW)
 
 #: Most step attempts of one integrated segment (a window, or the run to the last strike):
 #: a bound on the work of a strike, reached only by tolerances far below the default.
@@ -148,7 +162,8 @@ def speed_columns(beam, names, omega, tip_before):
     deflection the profile alone had caused at t_I [m] and the axial tip stretch there [m]
     (:func:`bladestrike.model.stretch.tip_stretch`)."""
     values = {"omega_at_impact": lambda: np.asarray(omega, dtype=float),
-              "tip_before_impact": lambda: np.broadcast_to(tip_before, np.shape(omega)).astype(float),
+              "tip_before_impact": lambda: np.broadcast_to(tip_before,
+              np.shape(omega)).astype(float),
               "tip_stretch": lambda: tip_stretch(beam, omega)}
     return {c: values[c]() for c in names}
 

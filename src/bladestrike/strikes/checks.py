@@ -44,7 +44,8 @@ def validate_strikes(solution, location, mass, restitution, particle_velocity, w
                          lambda nm, v: validation.in_range(nm, v, 0.0, L, "m"))
     strikes[1] = checked_column("mass", mass, count, lambda nm, v: validation.mass(
         nm, v, solution.beam, impact.max_mass_ratio))
-    strikes[2] = checked_column("restitution", restitution, count, lambda nm, v: validation.in_range(
+    strikes[2] = checked_column("restitution", restitution, count, lambda nm, v:
+    validation.in_range(
         nm, v, impact.min_restitution, 1.0))
     speed = validation.particle_velocity_bound(solution.beam)
     strikes[3] = checked_column("particle_velocity", particle_velocity, count,

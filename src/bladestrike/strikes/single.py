@@ -102,7 +102,8 @@ def _strike_sequence(solution, location, mass, restitution, time, window, partic
     rerun = {"particle_velocity": particle_velocity, "recontact": follow, "impact": impact,
              "damping": zeta}
     r = sequence_many(solution, [0, 1], 0.0, location, mass, restitution, time=time,
-                      window=window, peak_rtol=peak_rtol, peaks=peaks, contact_times=follow.max_contacts,
+                      window=window, peak_rtol=peak_rtol, peaks=peaks,
+                      contact_times=follow.max_contacts,
                       linear_limit=linear_limit, **rerun)
     exceeded = _warn_validity(r, solution, linear_limit)
     times = r["contact_times"][0]

@@ -12,7 +12,6 @@ import numba
 
 from ..kernels.batch import STRIKES_PER_BLOCK
 
-
 #: Ranges of strikes per thread of a batch: enough to even out the strikes' unequal costs.
 _RANGES_PER_THREAD = 8
 
