@@ -60,12 +60,12 @@ def main():
     args = ap.parse_args()
     scene = load_scene(SCENE)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}; scene {SCENE.name}: {scene.modes} modes, window "
+          f"{platform.python_version()}; scene {SCENE.name}: {scene.model.modes} modes, window "
           f"{scene.window:g} s, {time.strftime('%Y-%m-%d')}")
     e2e = end_to_end(args.strikes)
 
     p = draw(scene.distributions, scene.seed, 0, args.numpy)
-    sol = rotating_solution(scene.beam, scene.modes, p["omega"][0], scene.direction)
+    sol = rotating_solution(scene.beam, scene.model.modes, p["omega"][0], scene.model.direction)
     strike_many(sol, p["location"][:10], p["mass"][:10], p["restitution"][:10], peaks=("tip",))
     # Twice: the first call also fills the location table (bladestrike.strikes.location_table), as
     # a campaign's first chunk does; the second is the rate of every later chunk.
@@ -73,7 +73,7 @@ def main():
     for _ in range(2):
         t0 = time.perf_counter()
         ours = strike_many(sol, p["location"], p["mass"], p["restitution"],
-                           window=scene.window, peak_rtol=scene.peak_rtol,
+                           window=scene.window, peak_rtol=scene.model.peak_rtol,
                            peaks=("tip",))["max_tip_deflection"]
         times.append(time.perf_counter() - t0)
     t_first, t_ours = times

@@ -1,4 +1,4 @@
-"""How the restitution model's results change with the number of modes (DESIGN.md section 2).
+"""How the restitution model's results change with the number of modes (docs/impact-models.md).
 
 The paper's case: Table 1 beam, chordwise, omega = 5 rad/s, a = 5 m, m = 0.1 kg, e = 1,
 t_I = 1 s, maxima over a 5 s window. Prints a Markdown table.

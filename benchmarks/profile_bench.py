@@ -348,13 +348,13 @@ def main():
     print(f"{info['date']}, {info['cpu']} ({info['platform']}), {info['cores']} cores, "
           f"1 numba thread, Python {info['python']}, numba {info['numba']}; "
           f"load average {os.getloadavg()[0]:.2f}; {count:,} strikes of {SCENE.name} "
-          f"({scene.modes} modes, {scene.window:g} s window)")
+          f"({scene.model.modes} modes, {scene.window:g} s window)")
     p = draw(scene.distributions, scene.seed, 0, count)
-    sol = rotating_solution(scene.beam, scene.modes, p["omega"][0], scene.direction)
+    sol = rotating_solution(scene.beam, scene.model.modes, p["omega"][0], scene.model.direction)
     n = sol.n
     spec = solution_spectrum(sol)
     coef = output_coefficients(sol)
-    rtol = scene.peak_rtol
+    rtol = scene.model.peak_rtol
     strikes = np.empty((layouts.STRIKE_ROWS, count))
     strikes[layouts.STRIKE_LOCATION] = p["location"]
     strikes[layouts.STRIKE_MASS] = p["mass"]

@@ -219,11 +219,11 @@ def base_engine(scene, strikes, args):
     (with its strike count as ``.count``), timed in turns with every row: each row's cost
     is then also a ratio to it, measured under the same load."""
     if "fn" not in _BASE_RUNS:
-        sol = rotating_solution(scene.beam, BASE["modes"], BASE["omega"], scene.direction)
+        sol = rotating_solution(scene.beam, BASE["modes"], BASE["omega"], scene.model.direction)
 
         def engine(count):
             loc, mass, e = strikes.take(count)
-            strike_many(sol, loc, mass, e, window=BASE["window"], peak_rtol=scene.peak_rtol,
+            strike_many(sol, loc, mass, e, window=BASE["window"], peak_rtol=scene.model.peak_rtol,
                         peaks=BASE["outputs"])
         numba.set_num_threads(BASE["threads"])
         count = min(strikes.count, sized(engine, args.budget, least=TABLED))
@@ -241,10 +241,10 @@ def measure(scene, strikes, cfg, args, label):
     """One row: engine and baseline rates in the configuration ``cfg``, errors, work."""
     numba.set_num_threads(cfg["threads"])
     blas_threads(cfg["threads"])
-    sol = rotating_solution(scene.beam, cfg["modes"], cfg["omega"], scene.direction)
+    sol = rotating_solution(scene.beam, cfg["modes"], cfg["omega"], scene.model.direction)
     impact = cfg["impact"]
     window = cfg["window"]
-    rtol = scene.peak_rtol
+    rtol = scene.model.peak_rtol
     contact = impact == "contact"
 
     def engine(count):
@@ -286,8 +286,8 @@ def measure_models(scene, strikes, args):
     """Contact, pulse and sequence kernels against the restitution kernel, same strikes and
     configuration (tip and root maxima, 2 threads)."""
     numba.set_num_threads(2)
-    sol = rotating_solution(scene.beam, BASE["modes"], BASE["omega"], scene.direction)
-    rtol = scene.peak_rtol
+    sol = rotating_solution(scene.beam, BASE["modes"], BASE["omega"], scene.model.direction)
+    rtol = scene.model.peak_rtol
     window = BASE["window"]
     peaks = ("tip", "root")
 
@@ -358,9 +358,9 @@ def measure_targets(scene, strikes, args):
     threads, end to end, lead over numpy and the error over ``args.error_strikes``."""
     numba.set_num_threads(2)
     blas_threads(2)
-    sol = rotating_solution(scene.beam, scene.modes, scene.distributions["omega"].p["value"],
-                            scene.direction)
-    rtol = scene.peak_rtol
+    sol = rotating_solution(scene.beam, scene.model.modes, scene.distributions["omega"].p["value"],
+                            scene.model.direction)
+    rtol = scene.model.peak_rtol
 
     def engine(count):
         loc, mass, e = strikes.take(count)
@@ -543,7 +543,8 @@ def main(argv=None):
     numba.set_num_threads(2)
 
     print(f"\n## Scaling (engine: strike_many, certified peak search, rtol "
-          f"{scene.peak_rtol:g}; baseline: numpy, {NUMPY_SAMPLES} samples per fastest period)")
+          f"{scene.model.peak_rtol:g}; baseline: numpy, {NUMPY_SAMPLES} samples per fastest "
+          f"period)")
     print(f"\nOne setting changed at a time from {SCENE.name}: {BASE['modes']} modes, window "
           f"{BASE['window']:g} s, omega {BASE['omega']:g} rad/s, tip maximum, 2 threads "
           "(numba and OpenBLAS alike).")

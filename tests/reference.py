@@ -131,7 +131,7 @@ def dimensionless_matrices(n):
 
 
 def modal_matrices(beam, n):
-    """The Rayleigh-Ritz matrices of DESIGN.md section 1 from their definitions, x = L xi:
+    """The Rayleigh-Ritz matrices of docs/model.md from their definitions, x = L xi:
 
         M   = rho int phi_i phi_j dx                     = rho L  m
         KB  = EI int phi_i'' phi_j'' dx                  = EI / L^3 kb

@@ -24,7 +24,7 @@ from reference import (
 #: The paper's beam with its 7 modes (the CLI's defaults).
 N = 7
 
-#: DESIGN.md section 4, copied from the contract (not from the code).
+#: The keys of the command line's contract (docs/cli.md), copied from it (not from the code).
 STRIKE_KEYS = ["frequencies_hz", "beam_velocity", "particle_velocity", "impulse", "energy",
                "max_tip_deflection", "time_of_max", "max_root_moment"]
 

@@ -181,7 +181,7 @@ def test_flock_campaign_with_strike_table_on_the_cluster(tmp_path, cluster):
         "[outputs]", '[flock]\ncount = { dist = "poisson", mean = 2.0 }\n'
         'arrival = { dist = "uniform", low = 0.0, high = 0.1 }\n[outputs]\nstrike_table = true')
     scene = parse_scene(text)
-    assert scene.flock is not None and scene.strike_table and scene.recontact is not None
+    assert scene.flock is not None and scene.strike_table and scene.model.recontact is not None
     run_campaign(scene, tmp_path / "here", chunk_size=400)
     run_campaign(scene, tmp_path / "dask", chunk_size=400, scheduler=cluster.scheduler_address)
     assert _same_files(tmp_path / "here", tmp_path / "dask")

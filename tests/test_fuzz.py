@@ -4,7 +4,7 @@ values, unknown keys).
 
 Each must either be accepted -- and then run with finite outputs -- or be refused: a scene
 with a ValueError naming its key (``[section].key``), the command line with exit status 2,
-one ``bladestrike: error:`` line naming a flag and no traceback (DESIGN.md section 4). The
+one ``bladestrike: error:`` line naming a flag and no traceback (docs/cli.md). The
 command line runs in-process (``cli.main``), so any other exception, and any numpy warning
 (pytest turns warnings into errors), fails the test. Examples are derandomized (the same
 ones every run); valid ones run on short windows with few modes, so that the file takes

@@ -1,4 +1,4 @@
-"""Drift guard: today's campaigns and command line give the rows and JSON that the code wrote
+"""Drift guard: the current campaigns and command line give the rows and JSON that the code wrote
 before the "One house" restructuring (tests/data/golden/, written from commit ee67202). This
 guards behaviour against refactoring; it is not physical validation.
 
@@ -123,7 +123,7 @@ def test_campaign_rows_are_those_written_before(name, tmp_path):
     expected = pd.read_parquet(GOLDEN / f"{name}.parquet")
     searched = [c for c in expected.columns if c in PEAKS or c in PEAKS.values()]
     assert_columns_close(got.drop(columns=searched), expected.drop(columns=searched))
-    assert_peaks_certified(got, expected, scene.peak_rtol, scene.modes)
+    assert_peaks_certified(got, expected, scene.model.peak_rtol, scene.model.modes)
     if name == "flock":
         assert_columns_close(read_strikes(out),
                              pd.read_parquet(GOLDEN / "flock_strikes.parquet"))
@@ -139,9 +139,9 @@ def test_the_noise_ratio_holds_for_the_golden_strikes(name):
         solution = _solution(scene, omega)
         eta, etadot = strike_many(solution, sel["location"].values, sel["mass"].values,
                                   sel["restitution"].values, scene.particle_velocity,
-                                  window=scene.window, modal=True, impact=scene.impact,
-                                  damping=scene.damping)["modal"].transpose(1, 0, 2)
-        spec = solution_spectrum(solution, scene.damping)
+                                  window=scene.window, modal=True, impact=scene.model.impact,
+                                  damping=scene.model.damping)["modal"].transpose(1, 0, 2)
+        spec = solution_spectrum(solution, scene.model.damping)
         for coef, peak in zip(output_coefficients(solution), PEAKS):
             radius = np.hypot(coef * eta, coef * (etadot + spec[1] * eta) / spec[2]).sum(1)
             assert np.all(radius <= NOISE_RATIO * sel[peak].values), (omega, peak)

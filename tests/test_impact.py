@@ -95,7 +95,7 @@ def test_mass_limits_eqs_17_18(e, location):
 
 
 def test_seven_mode_tip_inverse_mass_is_28_over_rho_l():
-    # DESIGN.md section 2: at the tip phi_i(L)^2 = 4, so with 7 modes G = 28 / (rho L).
+    # docs/impact-models.md: at the tip phi_i(L)^2 = 4, so with 7 modes G = 28 / (rho L).
     sol = rotating_solution(PAPER_BEAM, 7, 5.0)
     r = strike_many(sol, 5.0, 1e12, 1.0)
     g = 28 / PAPER_BEAM.mass

@@ -161,7 +161,7 @@ restitution = 0.0
 columns = ["impulse", "contact_duration"]
 """
     scene = parse_scene(text.format(shape="rect"))
-    assert scene.impact == ImpactModel("pulse", pulse_shape="rect", pulse_duration=0.002)
+    assert scene.model.impact == ImpactModel("pulse", pulse_shape="rect", pulse_duration=0.002)
     with pytest.raises(ValueError, match=r"\[model\]\.pulse_shape must be one of rect"):
         parse_scene(text.format(shape="square"))
 

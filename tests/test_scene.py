@@ -47,8 +47,8 @@ def test_valid_scene():
     assert s.text == text
     assert s.digest == hashlib.sha256(text.encode()).hexdigest()
     assert (s.beam.length, s.beam.hub_radius, s.beam.rho) == (5.0, 0.5, 1.2)
-    assert (s.modes, s.direction, s.impact.kind, s.peak_rtol) == (3, "chordwise", "restitution",
-                                                               1e-7)
+    assert (s.model.modes, s.model.direction, s.model.impact.kind, s.model.peak_rtol) == (
+        3, "chordwise", "restitution", 1e-7)
     assert (s.window, s.count, s.seed, s.particle_velocity) == (0.5, 2000, 11, -1.5)
     d = s.distributions
     assert d["omega"].dist == "constant" and d["omega"].p == {"value": 5.0}
@@ -68,7 +68,8 @@ def test_defaults_and_peaks():
     # README: defaults are the paper's Table 1, 7 modes, chordwise, peak_rtol 1e-6, v_m = 0.
     assert (s.beam.length, s.beam.E, s.beam.I, s.beam.rho, s.beam.hub_radius) == (
         5.0, 7e10, 1.333e-8, 1.2, 0.0)
-    assert (s.modes, s.direction, s.peak_rtol, s.particle_velocity) == (7, "chordwise", 1e-6, 0.0)
+    assert (s.model.modes, s.model.direction, s.model.peak_rtol, s.particle_velocity) == (
+        7, "chordwise", 1e-6, 0.0)
     assert s.peaks == ("root",)
     assert parse_scene(scene_text({"outputs.columns": '["impulse"]'})).peaks == ()
 

@@ -264,8 +264,8 @@ def test_shipped_nrel5mw_birdstrike_scene():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StructuralTwistWarning)
         scene = load_scene(shipped_scene("nrel5mw_birdstrike.toml"))
-    assert scene.beam.length == 61.5 and scene.direction == "chordwise"
-    assert scene.impact.kind == "pulse"
+    assert scene.beam.length == 61.5 and scene.model.direction == "chordwise"
+    assert scene.model.impact.kind == "pulse"
     assert abs(scene.distributions["omega"].p["value"] - 12.1 * 2 * np.pi / 60) < 1e-4
     np.testing.assert_array_equal(scene.distributions["mass"].p["values"],
                                   [0.085, 0.35, 0.70, 1.15, 1.85, 2.75, 3.65])

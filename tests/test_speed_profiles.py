@@ -2,7 +2,7 @@
 
 Held against: scipy's PchipInterpolator (the table profile); scipy solve_ivp DOP853 at
 rtol 1e-12 on the same modal equations, with the Ritz matrices and load integrals of
-tests/reference.py (textbook modes in mpmath) for 7 modes and the engine's for 40; today's
+tests/reference.py (textbook modes in mpmath) for 7 modes and the engine's for 40; the
 constant-speed path (a constant profile: bit for bit); the quasi-static deflection of a
 slow spin-up; the closed and the numerical solution of the axial bar (tip_stretch).
 Tolerances: the integrator's controlled error propagated by tests/bounds.py, the peak
@@ -223,7 +223,7 @@ def test_forty_modes_match_solve_ivp():
 
 def test_integrator_on_a_constant_profile_is_todays_response():
     # Forced through the integrator, a constant speed has exact frozen steps: the maxima
-    # agree with today's certified closed form to the two peak tolerances.
+    # agree with the constant-speed certified closed form to the two peak tolerances.
     profile = ramp([0.0, 1.0], [5.0, 5.0])
     loc = np.array([1.0, 3.0, 5.0])
     got, _ = integrated_strikes(PAPER_BEAM, 7, "chordwise", profile, loc, 0.1, 1.0, 0.0,
@@ -279,13 +279,13 @@ def test_indefinite_stiffness_is_refused_with_time_and_speed():
 
 def test_long_window_after_the_run_up_is_todays_free_response():
     # After a 2 s spin-up the speed is constant: a 40 s window is followed by exact frozen
-    # steps, so it equals today's closed form from the same pre-impact state.
+    # steps, so it equals the constant-speed closed form from the same pre-impact state.
     beam, n = PAPER_BEAM, 7
     profile = spin_up(5.0, 2.0)
     got, tip_before = integrated_strikes(beam, n, "chordwise", profile, 5.0, 0.1, 1.0, 0.0,
                                          np.array([3.0]), 40.0, 1e-9, ("tip",), 1e-7, 0.1)
     (mats, load, coef, cinv, *_), _ = system_arrays(beam, n, "chordwise")
-    # The state at t_I again, to hand to today's path (q = C^-T p).
+    # The state at t_I again, to hand to the constant-speed path (q = C^-T p).
     from bladestrike.kernels.changing_speed import march
     at = np.empty((1, 2, n))
     control = np.array([1e-7, profile.max_rate() * system_arrays(beam, n, "chordwise")[1],

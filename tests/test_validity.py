@@ -131,7 +131,7 @@ def test_campaign_flag_column_against_dense_reference(tmp_path):
 
 
 def test_scene_limit_default_and_refusal():
-    assert parse_scene(scene(["impulse"])).linear_limit == 0.1
+    assert parse_scene(scene(["impulse"])).model.linear_limit == 0.1
     with pytest.raises(ValueError, match=r"\[model\]\.linear_limit must be in \(0, 1\]"):
         parse_scene(scene(["impulse"], limit=0))
 

@@ -21,7 +21,7 @@ from .kernels import layouts
 #: Peak searches of the strike kernels a column can need: the tip deflection's and the
 #: root moment's.
 SEARCHES = ("tip", "root")
-#: Spanwise searches (:mod:`bladestrike.spanwise`), run after the strike kernels on the
+#: Spanwise searches (:mod:`bladestrike.strikes.spanwise`), run after the strike kernels on the
 #: free response: the bending moment, strain and stress over the span's stations, and the
 #: root shear force.
 SPAN_SEARCHES = ("moment", "strain", "stress", "shear")
@@ -50,7 +50,7 @@ class Column:
     sequence : bool
         Computed only by the sequence kernel (a campaign row is then a realization).
     strike_json : bool
-        A key of ``bladestrike strike --json`` (DESIGN.md section 4), after frequencies_hz.
+        A key of ``bladestrike strike --json`` (docs/cli.md), after frequencies_hz.
     """
 
     name: str
@@ -131,7 +131,7 @@ COLUMNS = {c.name: c for c in (
            slot=layouts.OUT_TRUNCATED, sequence=True),
     *_spanwise("moment", "bending_moment", "N m",
                "maximum of |EI(x) u''(x, t)| over the span's stations and the free response "
-               "in the window (bladestrike.spanwise)"),
+               "in the window (bladestrike.strikes.spanwise)"),
     *_spanwise("strain", "bending_strain", "1",
                "maximum of the extreme-fibre bending strain |c(x) u''(x, t)| over the span's "
                "stations and the free response in the window (a blade with extreme-fibre "
@@ -200,7 +200,7 @@ PROBABILITY_COLUMNS = {c.name: c for c in (
              f"distribution", input=True) for name in INPUT_COLUMNS[1:]),
 )}
 
-#: Keys of ``bladestrike strike --json``, in order (DESIGN.md section 4).
+#: Keys of ``bladestrike strike --json``, in order (docs/cli.md).
 STRIKE_JSON_KEYS = ("frequencies_hz",) + tuple(c.name for c in COLUMNS.values()
                                                if c.strike_json)
 

@@ -16,10 +16,10 @@ DIRECTIONS = ("chordwise", "flapwise")
 DEFAULT_DIRECTION = "chordwise"
 
 #: Default number of modes: the paper's 7 (part of its model: the restitution impact does
-#: not converge in the number of modes, DESIGN.md section 2).
+#: not converge in the number of modes, docs/impact-models.md).
 DEFAULT_MODES = 7
 
-#: Default strike time t_I [s] and observation window after it [s] (DESIGN.md section 4).
+#: Default strike time t_I [s] and observation window after it [s] (docs/cli.md).
 DEFAULT_TIME = 1.0
 DEFAULT_WINDOW = 5.0
 

@@ -67,11 +67,12 @@ def arrow_schema(scene, seed, strikes):
 
     fields = arrow_fields(COLUMNS, INPUT_COLUMNS + scene.columns)
     omega = scene.distributions["omega"]
-    modal = {"modes": scene.modes, "direction": scene.direction, **scene.impact.describe(),
-             "omega": omega.describe(), "damping": list(scene.damping)}
+    model = scene.model
+    modal = {"modes": model.modes, "direction": model.direction, **model.impact.describe(),
+             "omega": omega.describe(), "damping": list(model.damping)}
     if scene.sequence:
-        modal["recontact"] = None if scene.recontact is None else {
-            "angle": scene.recontact.angle, "max_contacts": scene.recontact.max_contacts}
+        modal["recontact"] = None if model.recontact is None else {
+            "angle": model.recontact.angle, "max_contacts": model.recontact.max_contacts}
         modal["flock"] = None if scene.flock is None else scene.flock.describe()
     if omega.is_constant:
         modal["frequencies_hz"] = _solution(scene, omega.p["value"]).frequencies_hz.tolist()

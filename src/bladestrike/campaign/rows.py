@@ -19,7 +19,7 @@ from ..strikes.sequence import sequence_many
 
 
 def _solution(scene, omega):
-    return rotating_solution(scene.beam, scene.modes, float(omega), scene.direction)
+    return rotating_solution(scene.beam, scene.model.modes, float(omega), scene.model.direction)
 
 
 def _speed_groups(omega):
@@ -93,21 +93,21 @@ def _strike_rows(scene, p, out):
     # output arrays ``out``.
     extra = [c for c in scene.columns if c in SPEED_COLUMNS]
     if scene.profile is not None:
-        r = profile_strike_many(scene.beam, scene.modes, scene.profile, p["location"],
+        r = profile_strike_many(scene.beam, scene.model.modes, scene.profile, p["location"],
                                 p["mass"], p["restitution"], scene.particle_velocity,
-                                time=p["time"], direction=scene.direction,
-                                window=scene.window, peak_rtol=scene.peak_rtol,
-                                peaks=scene.peaks, step_tol=scene.step_tol,
-                                linear_limit=scene.linear_limit, columns=extra)
+                                time=p["time"], direction=scene.model.direction,
+                                window=scene.window, peak_rtol=scene.model.peak_rtol,
+                                peaks=scene.peaks, step_tol=scene.model.step_tol,
+                                linear_limit=scene.model.linear_limit, columns=extra)
         for c in scene.columns:
             out[c][:] = r[c]
         return
     for omega, idx in _speed_groups(p["omega"]):
         r = strike_many(_solution(scene, omega), p["location"][idx], p["mass"][idx],
                         p["restitution"][idx], scene.particle_velocity, time=p["time"][idx],
-                        window=scene.window, peak_rtol=scene.peak_rtol, peaks=scene.peaks,
-                        linear_limit=scene.linear_limit, impact=scene.impact,
-                        damping=scene.damping)
+                        window=scene.window, peak_rtol=scene.model.peak_rtol, peaks=scene.peaks,
+                        linear_limit=scene.model.linear_limit, impact=scene.model.impact,
+                        damping=scene.model.damping)
         r.update(speed_columns(scene.beam, extra, np.full(r["impulse"].size, omega), 0.0))
         for c in scene.columns:
             out[c][idx] = r[c]
@@ -142,10 +142,10 @@ def _sequence_rows(scene, seed, start, stop, p, cols, out):
         r = sequence_many(_solution(scene, omega), sub, strikes["arrival"][sel],
                           strikes["location"][sel], strikes["mass"][sel],
                           strikes["restitution"][sel], scene.particle_velocity,
-                          time=p["time"][idx], window=scene.window, peak_rtol=scene.peak_rtol,
+                          time=p["time"][idx], window=scene.window, peak_rtol=scene.model.peak_rtol,
                           peaks=scene.peaks,
-                          recontact=scene.recontact, linear_limit=scene.linear_limit,
-                          impact=scene.impact, damping=scene.damping)
+                          recontact=scene.model.recontact, linear_limit=scene.model.linear_limit,
+                          impact=scene.model.impact, damping=scene.model.damping)
         for c in scene.columns:
             out[c][idx] = r[c]
         for k, v in r["per_strike"].items():

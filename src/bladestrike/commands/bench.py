@@ -20,7 +20,7 @@ Tables:
 ``modes``
     1 to 40 modes: time per strike and the median relative change of the impulse and the
     two maxima from the previous row. The restitution model does not converge in modes
-    (DESIGN.md section 2): the changes do not shrink.
+    (docs/impact-models.md): the changes do not shrink.
 ``converging``
     The contact and pulse impact models at 5 to 40 modes: time per strike and the largest
     relative difference of impulse and maxima from the 80-mode result (their convergence
@@ -34,7 +34,7 @@ Tables:
     step tolerance from 1e-3 to 1e-8 against scipy solve_ivp DOP853 at rtol 1e-12 on the
     same n-mode equations (:func:`profile_reference`): time per strike, accepted steps
     and the relative errors of tip_before_impact, impulse and max_tip_deflection; and the
-    cost of a constant profile (today's path) against strike_many.
+    cost of a constant profile (the constant-speed path) against strike_many.
 """
 
 import math
@@ -371,8 +371,8 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
     assert max(mode_counts) <= MAX_MODES
     p = draw(scene.distributions, scene.seed, 0, size["strikes"], scene.sampler)
     omega = float(p["omega"][0])
-    setup = _Setup(scene, size, rotating_solution(scene.beam, scene.modes, omega,
-                                                  scene.direction),
+    setup = _Setup(scene, size, rotating_solution(scene.beam, scene.model.modes, omega,
+                                                  scene.model.direction),
                    p["location"], p["mass"], p["restitution"], omega)
 
     say("start-up: a new process, kernels from the cache" + ("" if quick else
@@ -396,7 +396,7 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
     say("changing hub speed: step tolerance against solve_ivp")
     speed = _profile_table(QUICK_STEP_TOLERANCES if quick else STEP_TOLERANCES,
                            size["repeats"])
-    return {"machine": machine(), "scene": scene.text, "modes_of_scene": scene.modes,
+    return {"machine": machine(), "scene": scene.text, "modes_of_scene": scene.model.modes,
             "omega": omega, "window": scene.window, "sizes": size, "startup": startup,
             "tolerance": tolerance, "numpy": numpy_rows, "modes": modes,
             "converging": converging, "solve_ivp": ivp, "speed_profile": speed,
@@ -559,9 +559,9 @@ def _modes_table(setup, mode_counts):
     rows = []
     prev = None
     for n in mode_counts:
-        s_n = rotating_solution(scene.beam, n, setup.omega, scene.direction)
-        setup.kernel(scene.peak_rtol, m=10, solution=s_n)     # tables for this n are new
-        t_n, r = _timed(lambda s_n=s_n: setup.kernel(scene.peak_rtol, m=m, solution=s_n),
+        s_n = rotating_solution(scene.beam, n, setup.omega, scene.model.direction)
+        setup.kernel(scene.model.peak_rtol, m=10, solution=s_n)     # tables for this n are new
+        t_n, r = _timed(lambda s_n=s_n: setup.kernel(scene.model.peak_rtol, m=m, solution=s_n),
                         setup.size["repeats"])
         row = {"modes": n, "impact": "restitution", "us_per_strike": 1e6 * t_n / m,
                "fastest_hz": float(s_n.frequencies_hz[-1])}
@@ -586,10 +586,10 @@ def _converging_table(setup, counts):
         model = ImpactModel(kind)
         runs = {}
         for n in counts + (CONVERGENCE_REFERENCE,):
-            s_n = rotating_solution(scene.beam, n, setup.omega, scene.direction)
+            s_n = rotating_solution(scene.beam, n, setup.omega, scene.model.direction)
             runs[n] = _timed(lambda s_n=s_n, model=model: strike_many(
                 s_n, setup.location[:m], setup.mass[:m], e_c, scene.particle_velocity,
-                window=scene.window, peak_rtol=scene.peak_rtol, impact=model), 1)
+                window=scene.window, peak_rtol=scene.model.peak_rtol, impact=model), 1)
         ref = runs[CONVERGENCE_REFERENCE][1]
         for n, (t_n, r) in runs.items():
             row = {"impact": kind, "modes": n, "us_per_strike": 1e6 * t_n / m}
@@ -627,8 +627,8 @@ NOTES = [
     "errors are maxima over the reference strikes: relative for the maxima, absolute [s] "
     "for time_of_max (a loose tolerance may return another, nearly equal, peak: its time "
     "error is then the distance between the peaks)",
-    "the restitution model does not converge in the number of modes (DESIGN.md "
-    "section 2): the point inverse mass grows with n, so impulse and maxima keep "
+    "the restitution model does not converge in the number of modes "
+    "(docs/impact-models.md): the point inverse mass grows with n, so impulse and maxima keep "
     "falling; the 'change' columns measure that drift, not a convergence error",
     "numpy and solve_ivp run on one thread (numpy's BLAS may use more); compare them "
     "with the kernel's 1-thread column",
@@ -640,6 +640,13 @@ NOTES = [
 
 def format_tables(result):
     """The tables of :func:`run_bench` as Markdown."""
+    sections = (_header_and_tolerance_table, _numpy_table, _modes_table, _converging_table,
+                _solve_ivp_table, _speed_profile_table)
+    return "\n".join(line for section in sections for line in section(result))
+
+
+def _header_and_tolerance_table(result):
+    # The machine, the scene and the peak-search tolerance rows.
     mc = result["machine"]
     size = result["sizes"]
     lines = [f"Measured {mc['date']} on {mc['cpu']} ({mc['cores']} cores, "
@@ -662,13 +669,23 @@ def format_tables(result):
                      f"{r['us_per_strike_1_thread']:.2f} | {r['err_max_tip_deflection']:.1e} | "
                      f"{r['err_time_of_max']:.1e} ({r['err_time_of_max_median']:.1e}) | "
                      f"{r['err_max_root_moment']:.1e} |")
-    lines += ["", "**Plain numpy baseline** (sampled grid + parabola, both peaks, not "
+    return lines
+
+
+def _numpy_table(result):
+    # The plain numpy baseline rows.
+    lines = ["", "**Plain numpy baseline** (sampled grid + parabola, both peaks, not "
               "certified)", "", "| samples per fastest period | µs/strike | "
               "max_tip_deflection error | max_root_moment error |", "|---:|---:|---:|---:|"]
     for r in result["numpy"]:
         lines.append(f"| {r['samples_per_period']} | {r['us_per_strike']:.2f} | "
                      f"{r['err_max_tip_deflection']:.1e} | {r['err_max_root_moment']:.1e} |")
-    lines += ["", "**Number of modes** (restitution model; median over strikes; change = "
+    return lines
+
+
+def _modes_table(result):
+    # The rows of the mode count.
+    lines = ["", "**Number of modes** (restitution model; median over strikes; change = "
               "median relative change from the previous row)", "",
               "| modes | fastest [Hz] | µs/strike | impulse [N s] | change | max tip [m] | "
               "change | max root moment [N m] | change |",
@@ -683,8 +700,15 @@ def format_tables(result):
                      f"{r['median_max_tip_deflection']:.4g} | "
                      f"{ch(r['change_max_tip_deflection'])} | "
                      f"{r['median_max_root_moment']:.4g} | {ch(r['change_max_root_moment'])} |")
-    lines += ["", "The restitution model does not converge in the number of modes (DESIGN.md "
-              "section 2): its changes measure a drift, not a convergence error.", "",
+    return lines
+
+
+def _converging_table(result):
+    # The converging impact models' rows.
+    size = result["sizes"]
+    lines = ["", "The restitution model does not converge in the number of modes "
+              "(docs/impact-models.md): its changes measure a drift, not a convergence "
+              "error.", "",
               f"**Converging impact models** (defaults: contact k_c = 1e5 N/m, half-sine "
               f"pulse of the substitute bird's duration; e raised to 1e-3 where the scene "
               f"draws less, for the contact model; {size['converging']} strikes; error = "
@@ -702,7 +726,12 @@ def format_tables(result):
         lines.append(f"| {r['impact']} | {r['modes']} | {r['us_per_strike']:,.0f} | "
                      f"{err(r['err_impulse'])} | {err(r['err_max_tip_deflection'])} | "
                      f"{err(r['err_max_root_moment'])} | {light} |")
-    lines += ["",
+    return lines
+
+
+def _solve_ivp_table(result):
+    # The solve_ivp baseline rows.
+    lines = ["",
               "**scipy solve_ivp** on M q'' + K q = 0 (maxima from the dense output)", "",
               "| method | rtol | µs/strike | rhs evaluations | max_tip_deflection error | "
               "max_root_moment error |", "|---|---:|---:|---:|---:|---:|"]
@@ -710,9 +739,14 @@ def format_tables(result):
         lines.append(f"| {r['method']} | {r['rtol']:.0e} | {r['us_per_strike']:,.0f} | "
                      f"{r['rhs_evaluations']:,.0f} | {r['err_max_tip_deflection']:.1e} | "
                      f"{r['err_max_root_moment']:.1e} |")
+    return lines
+
+
+def _speed_profile_table(result):
+    # The changing-speed rows.
     sp = result["speed_profile"]
     c = sp["strike"]
-    lines += ["", f"**Changing hub speed** (spin-up to {c['final']:g} rad/s in "
+    lines = ["", f"**Changing hub speed** (spin-up to {c['final']:g} rad/s in "
               f"{c['duration']:g} s, strike at t_I = {c['time']:g} s, a = {c['location']:g} m, "
               f"m = {c['mass']:g} kg, e = {c['restitution']:g}, window {c['window']:g} s, "
               f"7 modes; errors against solve_ivp DOP853 rtol 1e-12 on the same equations, "
@@ -723,10 +757,10 @@ def format_tables(result):
         lines.append(f"| {r['step_tol']:.0e} | {r['ms_per_strike']:,.1f} | "
                      f"{r['steps_to_strike']:,} | {r['err_tip_before_impact']:.1e} | "
                      f"{r['err_impulse']:.1e} | {r['err_max_tip_deflection']:.1e} |")
-    lines += ["", f"A constant profile takes today's path: "
+    lines += ["", f"A constant profile takes the constant-speed path: "
               f"{sp['constant_us_per_strike']:.2f} µs/strike against strike_many's "
               f"{sp['strike_many_us_per_strike']:.2f} µs/strike (2,000 strikes, both peaks)."]
-    return "\n".join(lines)
+    return lines
 
 
 #: Smallest error drawn on the log axis (an exact result would be at 0).

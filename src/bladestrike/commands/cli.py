@@ -1,4 +1,4 @@
-"""The ``bladestrike`` command line (DESIGN.md section 4).
+"""The ``bladestrike`` command line (docs/cli.md).
 
 Subcommands: ``modes``, ``strike``, ``run``, ``summary``, ``sensitivity``,
 ``probability``, ``report``, ``paper``, ``bench``, ``compile``. Bad input
@@ -69,7 +69,20 @@ def build_parser():
                      "(restitution) or contact-spring impact.")
     parser.add_argument("--version", action="version", version=f"bladestrike {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_modes(sub)
+    _add_strike(sub)
+    _add_run(sub)
+    _add_summary(sub)
+    _add_sensitivity(sub)
+    _add_probability(sub)
+    _add_report(sub)
+    _add_paper(sub)
+    _add_bench(sub)
+    _add_compile(sub)
+    return parser
 
+
+def _add_modes(sub):
     p = sub.add_parser("modes", help="rotating natural frequencies at one or more hub speeds")
     p.add_argument("--omega", type=float, nargs="+", required=True, metavar="W",
                    help="hub speed(s) [rad/s] (>= 0)")
@@ -91,6 +104,8 @@ def build_parser():
     p.set_defaults(func=_cmd_modes, length=None, E=None, I=None, rho=None, hub_radius=None,
                    modes=None, direction=None)
 
+
+def _add_strike(sub):
     p = sub.add_parser("strike", help="one strike: impulse, energy and maxima of the response")
     speed = p.add_mutually_exclusive_group(required=True)
     speed.add_argument("--omega", type=float, help="hub speed [rad/s] (>= 0)")
@@ -157,6 +172,8 @@ def build_parser():
     _beam_flags(p)
     p.set_defaults(func=_cmd_strike)
 
+
+def _add_run(sub):
     p = sub.add_parser("run", help="run a Monte Carlo strike campaign into a Parquet dataset")
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("--out", required=True, help="output directory (a Parquet dataset)")
@@ -175,6 +192,8 @@ def build_parser():
                    help="numba threads per Dask worker (default 1: one worker per core)")
     p.set_defaults(func=_cmd_run)
 
+
+def _add_summary(sub):
     p = sub.add_parser("summary", help="statistics and exceedance probabilities of a campaign")
     p.add_argument("dir", help="campaign directory written by `bladestrike run`")
     p.add_argument("--threshold", action="append", default=[], metavar="COLUMN=VALUE",
@@ -183,9 +202,9 @@ def build_parser():
     p.add_argument("--plot", default=None, metavar="FILE.png",
                    help="write histograms and exceedance curves to FILE.png")
     p.set_defaults(func=_cmd_summary)
-    _add_sensitivity(sub)
-    _add_probability(sub)
 
+
+def _add_report(sub):
     p = sub.add_parser("report", help="a campaign as one self-contained HTML page: "
                                       "provenance, summary, exceedance curves, sensitivity")
     p.add_argument("dir", help="campaign directory written by `bladestrike run`")
@@ -198,12 +217,16 @@ def build_parser():
                         "repeated")
     p.set_defaults(func=_cmd_report)
 
+
+def _add_paper(sub):
     p = sub.add_parser("paper", help="reproduce the paper's Figs. 2-11 (CSV tables and PNGs)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--scenes", default=None,
                    help="directory of figure scenes (default: campaigns/paper of the checkout)")
     p.set_defaults(func=_cmd_paper)
 
+
+def _add_bench(sub):
     p = sub.add_parser("bench", help="error against run time: peak tolerance, modes, numpy "
                                      "and solve_ivp baselines")
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
@@ -219,6 +242,8 @@ def build_parser():
                         "little")
     p.set_defaults(func=_cmd_bench)
 
+
+def _add_compile(sub):
     from .precompile import PARTS
     p = sub.add_parser("compile", help="compile every kernel ahead of time into numba's cache "
                        "(NUMBA_CACHE_DIR), for cluster images and CI")
@@ -227,7 +252,6 @@ def build_parser():
                    "the time histories (default: all)")
     p.add_argument("--json", action="store_true", help="print seconds per part as JSON")
     p.set_defaults(func=_cmd_compile)
-    return parser
 
 
 #: Hub speeds of a Campbell picture (``modes --plot``), from 0 to the largest --omega.
@@ -387,7 +411,7 @@ def _cmd_strike(args):
         _cmd_profile_strike(args, profile)
         return
     if profile is not None:
-        args.omega = profile.final       # a constant profile is today's constant speed
+        args.omega = profile.final       # a constant profile is a constant speed
     beam = _beam(args)
     impact = ImpactModel(args.impact, contact_stiffness=args.contact_stiffness,
                          pulse_shape=args.pulse_shape, pulse_duration=args.pulse_duration)

@@ -62,21 +62,20 @@ class FigureScene:
     kind: str
     title: str
     beam: Beam
-    modes: int
-    direction: str
+    model: Model
     strike: dict
     parameter: str
     values: np.ndarray
     plot: dict = field(default_factory=dict)
-    model: Model = None
 
     def strikes(self):
         """Yield (sweep value, StrikeResult) for every value of the sweep, each computed
         with every option of the scene's [model] (impact model, damping, ...)."""
-        options = self.model.strike_options() if self.model is not None else {}
+        options = self.model.strike_options()
         for v in self.values:
             p = dict(self.strike, **{self.parameter: float(v)})
-            sol = rotating_solution(self.beam, self.modes, p["omega"], self.direction)
+            sol = rotating_solution(self.beam, self.model.modes, p["omega"],
+                                    self.model.direction)
             yield float(v), strike(sol, p["location"], p["mass"], p["restitution"],
                                    time=p["time"], window=p["window"], **options)
 
@@ -144,8 +143,7 @@ def _parse(name, doc, base=None):
                     validation.window(t - p["time"], fastest, model.modes,
                                       f"[plot].{key} - [strike].time")
     params = {k: float(v) for k, v in params.items()}
-    return FigureScene(name, kind, title, beam, model.modes, model.direction, params,
-                       parameter, values, plot, model)
+    return FigureScene(name, kind, title, beam, model, params, parameter, values, plot)
 
 
 def _plot(kind, table):
@@ -298,7 +296,7 @@ def plot_table(scene, table, path):
                 ax.set_xscale("log")
             ax.set_xlabel(_label(par))
         ax.grid(alpha=0.3)
-    fig.suptitle(f"{scene.title}\n({scene.modes} modes, {scene.direction}, "
+    fig.suptitle(f"{scene.title}\n({scene.model.modes} modes, {scene.model.direction}, "
                  f"{_fixed_text(scene)})", fontsize=9)
     fig.tight_layout()
     with atomic_path(path) as tmp:

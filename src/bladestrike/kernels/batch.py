@@ -6,9 +6,9 @@
    state (eta, eta') = V^T M (q, qdot), and the impact-point velocity v_b (row
    OUT_BEAM_VELOCITY).
 2. The impact model's stage, one kernel per model in its own module
-   (:func:`bladestrike.kernels.restitution.restitution_batch`,
-   :func:`bladestrike.kernels.contact.contact_batch`,
-   :func:`bladestrike.kernels.pulse.pulse_batch`): the modal state after impact and the rows
+   (:func:`bladestrike.kernels.restitution.restitution_strikes`,
+   :func:`bladestrike.kernels.contact.contact_strikes`,
+   :func:`bladestrike.kernels.pulse.pulse_strikes`): the modal state after impact and the rows
    of the particle velocity, the impulse and the contact duration (:func:`finish_impact`);
    the contact and pulse models also the maxima during their phase. Only the stage of the
    model in use is ever compiled.

@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from .._jit import kernel
+from .._jit import inline_kernel, kernel
 from .layouts import (
     MODEL_HUB_RADIUS,
     MODEL_LENGTH,
@@ -187,6 +187,54 @@ def _piece(pieces, t):
     return pieces[j, 0], pieces[j + 1, 0] if j + 1 < pieces.shape[0] else math.inf
 
 
+@inline_kernel
+def _start_peaks(coef, state, want, t0, peaks):
+    # The maxima at the segment's start t0: |coef[w] . p(t0)| for each wanted output w
+    # (NaN for the others).
+    n = state.shape[1]
+    for w in range(2):
+        if want[w]:
+            value = 0.0
+            for j in range(n):
+                value += coef[w, j] * state[0, j]
+            peaks[w, 0] = abs(value)
+            peaks[w, 1] = t0
+        else:
+            peaks[w, 0] = np.nan
+            peaks[w, 1] = np.nan
+
+
+@inline_kernel
+def _record_stops(lam, vecs, static, state, mid, t, h, stops, at_stops, js, full):
+    # The states at the stops inside an accepted step [t, t + h], from its two half steps
+    # (the first from ``state`` at t, the second from ``mid`` at t + h / 2); ``full`` is
+    # a work array. Returns the index of the next stop.
+    while js < stops.shape[0] and stops[js] <= t + h:
+        if stops[js] <= t + 0.5 * h:
+            _advance(lam[1], vecs[1], static[1], state, stops[js] - t, at_stops[js], full)
+        else:
+            _advance(lam[2], vecs[2], static[2], mid, stops[js] - t - 0.5 * h, at_stops[js],
+                     full)
+        js += 1
+    return js
+
+
+@inline_kernel
+def _step_peaks(lam, vecs, static, z, coef, t, h, rtol, want, peaks, own, amp, spec):
+    # Raise each wanted maximum to its certified maximum over the accepted step's two
+    # closed-form half steps [t, t + h / 2] and [t + h / 2, t + h].
+    for w in range(2):
+        if not want[w]:
+            continue
+        for half in range(2):
+            peak, tau = _half_peak(lam[1 + half], vecs[1 + half], static[1 + half],
+                                   z[1 + half], coef[w], 0.5 * h, rtol, peaks[w, 0], own,
+                                   amp, spec)
+            if peak > peaks[w, 0]:
+                peaks[w, 0] = peak
+                peaks[w, 1] = t + 0.5 * h * half + tau
+
+
 @kernel
 def march(mats, load, coef, header, pieces, t0, t1, state, control, stops, at_stops, want,
           peaks):
@@ -235,16 +283,7 @@ def march(mats, load, coef, header, pieces, t0, t1, state, control, stops, at_st
     own = table_buffers(n + 1)
     amp = np.empty((2, n + 1))
     spec = np.empty((3, n + 1))
-    for w in range(2):
-        if want[w]:
-            value = 0.0
-            for j in range(n):
-                value += coef[w, j] * state[0, j]
-            peaks[w, 0] = abs(value)
-            peaks[w, 1] = t0
-        else:
-            peaks[w, 0] = np.nan
-            peaks[w, 1] = np.nan
+    _start_peaks(coef, state, want, t0, peaks)
     span = t1 - t0
     scale = control[CONTROL_FLOOR]
     t = t0
@@ -286,24 +325,8 @@ def march(mats, load, coef, header, pieces, t0, t1, state, control, stops, at_st
                    energy_norm(lam[0], vecs[0], end[0], end[1]))
         allowed = tol * max(scale, size) * h / span
         if error <= allowed:
-            while js < stops.shape[0] and stops[js] <= t + h:
-                if stops[js] <= t + 0.5 * h:
-                    _advance(lam[1], vecs[1], static[1], state, stops[js] - t, at_stops[js],
-                             full)
-                else:
-                    _advance(lam[2], vecs[2], static[2], mid, stops[js] - t - 0.5 * h,
-                             at_stops[js], full)
-                js += 1
-            for w in range(2):
-                if not want[w]:
-                    continue
-                for half in range(2):
-                    peak, tau = _half_peak(lam[1 + half], vecs[1 + half], static[1 + half],
-                                           z[1 + half], coef[w], 0.5 * h, rtol, peaks[w, 0],
-                                           own, amp, spec)
-                    if peak > peaks[w, 0]:
-                        peaks[w, 0] = peak
-                        peaks[w, 1] = t + 0.5 * h * half + tau
+            js = _record_stops(lam, vecs, static, state, mid, t, h, stops, at_stops, js, full)
+            _step_peaks(lam, vecs, static, z, coef, t, h, rtol, want, peaks, own, amp, spec)
             scale = max(scale, size)
             for r in range(2):
                 for k in range(n):

@@ -526,6 +526,21 @@ def _push(stack, top, offset, lvl, bound, yl, ypl, yr, ypr, floats, row):
         stack[top, 7 + n + k] = floats[row + 1, k]
 
 
+@inline_kernel
+def _first_level(spec, h, crest, bar_rtol, noise, e0, e1, best, floats):
+    # The first level of _refine, 2^first pieces at once: the shallowest whose remainder
+    # is within what the interval's maximum (about ``crest``) leaves below the bar, or
+    # within half the tolerance (so that the pieces at a maximum found settle there), at
+    # most MAX_SEED. Levels 1..first of floats[_REMAINDER] are written.
+    bar = best * bar_rtol + noise
+    margin = max(0.5 * (bar - best), bar - crest)
+    filled = 0
+    while filled < MAX_SEED and (filled == 0 or floats[_REMAINDER, filled] > margin):
+        filled += 1
+        floats[_REMAINDER, filled] = _remainder(filled, h, spec, floats, e0, e1)
+    return filled
+
+
 @kernel
 def _refine(spec, t0, h, ends, crest, bar_rtol, noise, e0, e1, best, tbest, rot, floats,
             stack):
@@ -535,16 +550,7 @@ def _refine(spec, t0, h, ends, crest, bar_rtol, noise, e0, e1, best, tbest, rot,
     # ``crest`` is about the interval's maximum (its interpolant's), e0, e1 bound the
     # rounding of an evaluation of y and y'. Returns the new (best, tbest, evaluations).
     n = spec.shape[1]
-    # The first level, 2^first pieces at once: the shallowest whose remainder is within
-    # what the interval's maximum leaves below the bar, or within half the tolerance (so
-    # that the pieces at a maximum found settle there), at most MAX_SEED; levels
-    # 1..filled of ``remainder`` are written.
-    bar = best * bar_rtol + noise
-    margin = max(0.5 * (bar - best), bar - crest)
-    filled = 0
-    while filled < MAX_SEED and (filled == 0 or floats[_REMAINDER, filled] > margin):
-        filled += 1
-        floats[_REMAINDER, filled] = _remainder(filled, h, spec, floats, e0, e1)
+    filled = _first_level(spec, h, crest, bar_rtol, noise, e0, e1, best, floats)
     first = filled
     w = h / 2.0**first
     pieces = 1 << first
@@ -743,7 +749,7 @@ def _choose_level(spec, floats, h, levels, count):
     # (mode-point products), against n for the fine screen alone (-1). f = min(1,
     # (A / L)^1.5) models the share of coarse intervals that survive (A, L: _allowance):
     # the share of a window where |y_s| + T_s can still reach the maximum was 21 % for s = 1
-    # at A / L = 0.4 and 4.8 % for s = 2 at 0.11 on campaigns/bench.toml (DESIGN.md).
+    # at A / L = 0.4 and 4.8 % for s = 2 at 0.11 on campaigns/bench.toml.
     # Returns the level, its stride m, its slow modes s, its first row in the grid table
     # and its allowance A (-1, 1, 0, 0, 0 for the fine screen alone).
     n = spec.shape[1]
@@ -896,6 +902,93 @@ def _below(x):
     return np.float32(x - abs(x) * 2.0**-22)
 
 
+@inline_kernel
+def _block_span(block, blocks, lvl, stride, coarse_row, low, n, m, h, jc, samples, bar):
+    # What block ``block`` of a segment samples: (grid row, modes, first and last fine
+    # point, interval width, which samples row, the block to continue from, whether there
+    # is nothing to sample). Block -2 samples the coarse points of the low part, block -1
+    # the two coarse intervals at its largest sample jc; with a coarse level, a block >= 0
+    # is the next run of coarse intervals whose bound can beat ``bar`` (the best so far,
+    # raised by the tolerance and noise, less the allowance), and without one block 0 is
+    # the whole segment.
+    if block == -2:
+        return coarse_row, low, 0, blocks, stride * h, 1, block, False
+    if block == -1:
+        return 0, n, max(0, jc - 1) * stride, min(blocks, jc + 1) * stride, h, 0, block, False
+    if lvl < 0:
+        return 0, n, 0, m, h, 0, block, False
+    first, end = _next_run(samples, block, blocks, _below(bar), stride)
+    if end == first:
+        return 0, n, 0, 0, h, 0, first, True
+    return 0, n, first * stride, end * stride, h, 0, end - 1, False
+
+
+@inline_kernel
+def _screen_range(search, samples, lo, hi, skip, best, tbest, polished, ncand):
+    # Screen the fine intervals lo .. hi - 1 of a sampled block: candidates are stored and,
+    # whenever the list is full, settled by _resolve (which can raise the bar). ``search``:
+    # _resolve's fixed arguments (spec, rtol, noise, hermite, sums, j0, h, duration, nodes,
+    # rot, floats, stack, candidates). Returns (best, tbest, polished, ncand, evaluations).
+    spec, rtol, noise, hermite, sums, j0, h, duration, nodes, rot, floats, stack, \
+        candidates = search
+    evaluations = 0
+    j = lo
+    while j < hi:
+        thr = best * (1.0 + rtol) + noise - hermite
+        j, ncand, ub, u = _screen(samples, j, hi, h, thr, hermite, candidates, ncand, skip)
+        if j < hi:
+            # The list is full (interval j waits).
+            best, tbest, polished, e = _resolve(
+                spec, rtol, noise, hermite, sums, best, tbest, polished, ncand, j0, h,
+                duration, nodes, rot, floats, stack, candidates)
+            evaluations += e
+            candidates[0, 0] = j
+            candidates[0, 1] = ub
+            candidates[0, 2] = u
+            ncand = 1
+            j += 1
+    return best, tbest, polished, ncand, evaluations
+
+
+@inline_kernel
+def _early_interval(samples, lo, hi, jbest, h, candidates):
+    # The early best's interval: of the fine intervals next to the best sample jbest, the
+    # one where the Hermite interpolant is largest, stored as the only candidate (Newton
+    # from it raises the best to a local maximum of y, usually the window's). Returns its
+    # index, which the screen then skips.
+    where = 0.0
+    top = -1.0
+    skip = -1
+    for side in range(max(lo, jbest - 1), min(hi, jbest + 1)):
+        v, u = _hermite_max(
+            np.float64(samples[0, 0, side]), np.float64(samples[0, 0, side + 1]),
+            np.float64(samples[0, 1, side]), np.float64(samples[0, 1, side + 1]), h)
+        if v > top:
+            top = v
+            skip = side
+            where = u
+    candidates[0, 0] = skip
+    candidates[0, 1] = math.inf
+    candidates[0, 2] = where
+    return skip
+
+
+@inline_kernel
+def _polish_best(a, b, spec, floats, best, tbest, h, duration):
+    # A best value that came from a sample or a refinement point: Newton from it finds the
+    # time of its peak to round-off (the certificate holds for any larger value). Returns
+    # (best, its time, evaluations).
+    n = a.shape[0]
+    for k in range(n):
+        c, sn = exp_phase(spec[1, k], spec[2, k], tbest)
+        floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(a[k], b[k], c, sn)
+    y, _, _, t, e = _polish(spec, floats, 0.0, max(-h, -tbest), min(h, duration - tbest),
+                            spec[0, n - 1])
+    if abs(y) > best:
+        return abs(y), tbest + t, e
+    return best, tbest, e
+
+
 @kernel
 def _peak_search(a, b, spec, duration, rtol, tables, work):
     # max |y| over [0, duration], its time and the number of evaluations, with the
@@ -944,30 +1037,11 @@ def _peak_search(a, b, spec, duration, rtol, tables, work):
         jc = 0
         skip = -1
         while block < blocks:
-            row = 0
-            modes = n
-            lo = 0
-            hi = m
-            width = h
-            which = 0
-            if block == -2:
-                row = coarse_row
-                modes = low
-                hi = blocks
-                width = stride * h
-                which = 1
-            elif block == -1:
-                lo = max(0, jc - 1) * stride
-                hi = min(blocks, jc + 1) * stride
-            elif lvl >= 0:
-                # The run of coarse intervals from ``block`` whose bound can beat the best.
-                block, end = _next_run(samples, block, blocks,
-                                       _below(best * (1.0 + rtol) + noise - allowance), stride)
-                if end == block:
-                    continue
-                lo = block * stride
-                hi = end * stride
-                block = end - 1
+            row, modes, lo, hi, width, which, block, done = _block_span(
+                block, blocks, lvl, stride, coarse_row, low, n, m, h, jc, samples,
+                best * (1.0 + rtol) + noise - allowance)
+            if done:
+                continue
             vbest, jbest = _sample(spec, grid, row, modes, floats, lo, hi, width,
                                    samples, which, block < 0 or lvl < 0)
             evaluations += hi - lo + 1
@@ -985,46 +1059,19 @@ def _peak_search(a, b, spec, duration, rtol, tables, work):
                     tbest = (j0 + jbest) * h
                     polished = False
             if block == -1:
-                # The early best: the fine interval next to the best sample where the
-                # interpolant is largest is settled now (Newton raises the best to a local
-                # maximum of y, usually the window's), and skipped by the screen.
-                where = 0.0
-                top = -1.0
-                for side in range(max(lo, jbest - 1), min(hi, jbest + 1)):
-                    v, u = _hermite_max(
-                        np.float64(samples[0, 0, side]), np.float64(samples[0, 0, side + 1]),
-                        np.float64(samples[0, 1, side]), np.float64(samples[0, 1, side + 1]),
-                        h)
-                    if v > top:
-                        top = v
-                        skip = side
-                        where = u
-                candidates[0, 0] = skip
-                candidates[0, 1] = math.inf
-                candidates[0, 2] = where
+                # The early best: settled now, and skipped by the screen.
+                skip = _early_interval(samples, lo, hi, jbest, h, candidates)
                 best, tbest, polished, e = _resolve(
                     spec, rtol, noise, hermite, sums, best, tbest, polished, np.int64(1), j0, h,
                     duration, nodes, rot, floats, stack, candidates)
                 evaluations += e
                 block += 1
                 continue
-            j = lo
-            while block >= 0 and j < hi:
-                thr = best * (1.0 + rtol) + noise - hermite
-                j, ncand, ub, u = _screen(samples, j, hi, h, thr, hermite, candidates, ncand,
-                                          skip)
-                if j < hi:
-                    # The list is full (interval j waits): settle the stored candidates,
-                    # which can raise the bar.
-                    best, tbest, polished, e = _resolve(
-                        spec, rtol, noise, hermite, sums, best, tbest, polished, ncand, j0, h,
-                        duration, nodes, rot, floats, stack, candidates)
-                    evaluations += e
-                    candidates[0, 0] = j
-                    candidates[0, 1] = ub
-                    candidates[0, 2] = u
-                    ncand = 1
-                    j += 1
+            if block >= 0:
+                best, tbest, polished, ncand, e = _screen_range(
+                    (spec, rtol, noise, hermite, sums, j0, h, duration, nodes, rot, floats,
+                     stack, candidates), samples, lo, hi, skip, best, tbest, polished, ncand)
+                evaluations += e
             block += 1
         if ncand > 0:
             best, tbest, polished, e = _resolve(
@@ -1033,17 +1080,8 @@ def _peak_search(a, b, spec, duration, rtol, tables, work):
             evaluations += e
             ncand = 0
     if not polished:
-        # The best value came from a sample or a refinement point: Newton from it finds the
-        # time of its peak to round-off (the certificate holds for any larger value).
-        for k in range(n):
-            c, sn = exp_phase(spec[1, k], spec[2, k], tbest)
-            floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(a[k], b[k], c, sn)
-        y, _, _, t, e = _polish(spec, floats, 0.0, max(-h, -tbest), min(h, duration - tbest),
-                                spec[0, n - 1])
+        best, tbest, e = _polish_best(a, b, spec, floats, best, tbest, h, duration)
         evaluations += e
-        if abs(y) > best:
-            best = abs(y)
-            tbest += t
     return best, tbest, evaluations
 
 

@@ -82,7 +82,7 @@ def restitution_strikes(lo, hi, params, spec, coef, horizon, strikes, p, inverse
     the range lo .. hi - 1 of the strikes it computes, its parameter array ``params`` (none here:
     shape (0,)), the modal spectrum ``spec``, the
     output coefficients ``coef`` (2, n), the horizon [s] to which an impact phase is
-    followed, the strikes, the outputs of :func:`bladestrike.kernels.batch.setup_batch`
+    followed, the strikes, the outputs of :func:`bladestrike.kernels.batch.setup_strikes`
     (``p``, ``inverse_mass``, ``ydot``, ``before``), and writes ``after`` (N, 2, n), the
     modal state after impact, ``phase_max`` (maxima during the phase; (0, 2, 2) here: the
     impact is instantaneous) and in ``out`` the rows of the particle velocity, the impulse

@@ -1,6 +1,6 @@
 """Numba kernel of the spanwise outputs: the largest certified window maximum over stations.
 
-Arrays: ``coef`` (S, n) output coefficients of S stations (:mod:`bladestrike.spanwise`),
+Arrays: ``coef`` (S, n) output coefficients of S stations (:mod:`bladestrike.strikes.spanwise`),
 ``modal`` (N, 2, n) each strike's free response (eta, eta') at tau = 0, ``start`` (N,)
 the time since impact from which it holds [s] (the contact or pulse duration), ``out``
 (3, N) rows: the maximum, its station's index and its time since impact [s].

@@ -4,12 +4,12 @@ Three models (docs/impact-models.md):
 
 ``restitution``
     The paper's rigid impact with a coefficient of restitution (eqs. 10-16). Its results
-    depend on the number of modes (DESIGN.md section 2).
+    depend on the number of modes (docs/impact-models.md).
 ``contact``
-    A contact spring k_c and a dashpot set from e (:mod:`bladestrike.contact`); converges
+    A contact spring k_c and a dashpot set from e (:mod:`bladestrike.kernels.contact`); converges
     in the number of modes.
 ``pulse``
-    A prescribed soft-body force pulse of impulse m (1 + e) v (:mod:`bladestrike.pulse`);
+    A prescribed soft-body force pulse of impulse m (1 + e) v (:mod:`bladestrike.kernels.pulse`);
     converges in the number of modes.
 """
 
@@ -138,7 +138,7 @@ DEFAULT_MAX_CONTACTS = validation.DEFAULT_MAX_CONTACTS
 
 @dataclass(frozen=True)
 class Recontact:
-    """Following the particle after an impact (:mod:`bladestrike.sequence`).
+    """Following the particle after an impact (:mod:`bladestrike.strikes.sequence`).
 
     Parameters
     ----------

@@ -64,7 +64,7 @@ class SpeedProfile:
 
     @property
     def is_constant(self):
-        """Whether the speed never changes: such a profile is today's constant speed."""
+        """Whether the speed never changes: such a profile is a constant speed."""
         return min(self.speeds) == max(self.speeds)
 
     @property

@@ -2,9 +2,8 @@
 
     parsing        Scene and Model: a scene file's validation (beam, model, rotor, window,
                    strikes, flock, outputs, exposure)
-    distributions  the distributions of the random strike parameters, one class each
-    sampling       seeded, block-reproducible streams; random, Sobol' and LHS samplers;
-                   flocks
+    sampling       the distributions of the random strike parameters; seeded,
+                   block-reproducible streams; random, Sobol' and LHS samplers; flocks
     exposure       strike rate and hours: exceedance frequencies per hour and over hours
     shipped        the scene files that ship with the package
 """

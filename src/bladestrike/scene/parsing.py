@@ -205,36 +205,30 @@ def parse_model(table):
 
 @dataclass(frozen=True)
 class Scene:
-    """A validated campaign scene (see the module docstring)."""
+    """A validated campaign scene (see the module docstring): the beam, the strike options
+    of its [model] (:class:`Model`), and what the campaign draws and writes."""
 
     text: str
     beam: object
-    modes: int
-    direction: str
-    impact: ImpactModel
-    peak_rtol: float
-    linear_limit: float
+    model: Model
     window: float
     count: int
     seed: int
     particle_velocity: float
     distributions: dict
     columns: tuple
-    damping: tuple = (0.0,)
-    recontact: Recontact = None
     flock: Flock = None
     strike_table: bool = False
     base: str = None
     sampler: str = validation.DEFAULT_SAMPLER
     exposure: Exposure = None
     profile: SpeedProfile = None
-    step_tol: float = validation.DEFAULT_STEP_TOL
 
     @property
     def sequence(self):
         """Whether the campaign runs impact sequences (re-contact, flock, or their outputs):
-        then a row is a realization (:mod:`bladestrike.sequence`)."""
-        return (self.recontact is not None or self.flock is not None or self.strike_table
+        then a row is a realization (:mod:`bladestrike.strikes.sequence`)."""
+        return (self.model.recontact is not None or self.flock is not None or self.strike_table
                 or any(COLUMNS[c].sequence for c in self.columns))
 
     @property
@@ -263,89 +257,116 @@ def parse_scene(text, base=None):
            for name, keys in _SECTIONS.items()}
     beam = parse_beam(sec["beam"], base)
     model = parse_model(sec["model"])
-    modes, direction, impact = model.modes, model.direction, model.impact
     for sec_name, key in (("rotor", "omega"), ("window", "duration"), ("strikes", "count"),
                           ("strikes", "seed"), ("outputs", "columns")):
         if key not in sec[sec_name]:
             raise ValueError(f"[{sec_name}].{key} is required")
     window = validation.positive("[window].duration", sec["window"]["duration"], "s")
     st = sec["strikes"]
-    count = strike_count("[strikes].count", st["count"])
-    seed = seed_value("[strikes].seed", st["seed"])
-    sampler = validation.choice("[strikes].sampler",
-                                st.get("sampler", validation.DEFAULT_SAMPLER), validation.SAMPLERS)
+    dists = _strike_distributions(st, beam, model.impact)
+    profile = _rotor(sec["rotor"]["omega"], beam, model, dists, window)
+    speed = validation.particle_velocity_bound(beam)
+    particle_velocity = validation.in_range(
+        "[strikes].particle_velocity",
+        st.get("particle_velocity", validation.DEFAULT_PARTICLE_VELOCITY), -speed, speed, "m/s")
+    scene = Scene(
+        text=text, beam=beam, model=model, window=window,
+        count=strike_count("[strikes].count", st["count"]),
+        seed=seed_value("[strikes].seed", st["seed"]),
+        particle_velocity=particle_velocity, distributions=dists,
+        columns=_output_columns(sec["outputs"]["columns"]),
+        flock=parse_flock(sec["flock"], window) if "flock" in doc else None,
+        strike_table=validation.flag("[outputs].strike_table",
+                                     sec["outputs"].get("strike_table", False)),
+        base=None if base is None else str(Path(base).resolve()),
+        sampler=validation.choice("[strikes].sampler",
+                                  st.get("sampler", validation.DEFAULT_SAMPLER),
+                                  validation.SAMPLERS),
+        exposure=parse_exposure(sec["exposure"]) if "exposure" in doc else None,
+        profile=profile)
+    _check_speed_outputs(scene)
+    _check_spanwise_outputs(scene)
+    return scene
+
+
+def _strike_distributions(st, beam, impact):
+    # The distributions of [strikes] time, location, mass and restitution, each checked
+    # against its physical range.
     for key in ("time", "location", "mass", "restitution"):
         if key not in st:
             raise ValueError(f"[strikes].{key} is required")
-    L = beam.length
     inf = float("inf")
-    # Speeds and masses have no physical upper bound, only the arithmetic's (validation).
-    top_speed = validation.MAX_GAMMA / beam.time_scale
+    # Masses have no physical upper bound, only the arithmetic's (validation).
     top_mass = impact.max_mass_ratio * beam.mass
-    dists = {
+    return {
         "time": parse_distribution("[strikes].time", st["time"], 0.0, inf),
-        "location": parse_distribution("[strikes].location", st["location"], 0.0, L),
+        "location": parse_distribution("[strikes].location", st["location"], 0.0,
+                                       beam.length),
         "mass": parse_distribution("[strikes].mass", st["mass"], 0.0, inf, low_open=True,
                                    cap=top_mass, why=f" ({impact.max_mass_ratio:g} beam "
                                                      f"masses rho L)"),
         "restitution": parse_distribution("[strikes].restitution", st["restitution"],
                                           impact.min_restitution, 1.0),
     }
-    rotor = sec["rotor"]["omega"]
+
+
+def _rotor(rotor, beam, model, dists, window):
+    # The [rotor].omega of a scene: adds the omega distribution to ``dists`` and returns
+    # the speed profile (None at a constant or randomly drawn speed), after checking the
+    # speeds the strikes meet and the window against the fastest mode.
     profile = parse_profile("[rotor].omega", rotor) \
         if isinstance(rotor, dict) and "profile" in rotor else None
     if profile is not None and profile.is_constant:
-        # A profile that never changes is today's constant speed: today's path, bit for bit.
+        # A profile that never changes is a constant speed, bit for bit.
         rotor, profile = profile.final, None
     if profile is not None:
         # The speed is the profile's at each strike time; the omega stream stays constant.
         rotor = profile.final
-    dists["omega"] = parse_distribution("[rotor].omega", rotor, 0.0, inf, cap=top_speed,
+    # Speeds have no physical upper bound, only the arithmetic's (validation).
+    top_speed = validation.MAX_GAMMA / beam.time_scale
+    dists["omega"] = parse_distribution("[rotor].omega", rotor, 0.0, float("inf"),
+                                        cap=top_speed,
                                         why=f" (gamma = omega T <= {validation.MAX_GAMMA:g})")
     if profile is None:
         speeds = dists["omega"].draws()
         with validation.section("[rotor].omega"):
-            check_speed_range(beam, modes, direction, *speeds)
+            check_speed_range(beam, model.modes, model.direction, *speeds)
     else:
         end = dists["time"].draws()[1] + window
-        check_profile(beam, modes, direction, profile, end, "[rotor].omega")
+        check_profile(beam, model.modes, model.direction, profile, end, "[rotor].omega")
         speeds = profile.speed_range(end)
     # The fastest mode's frequency is convex in omega^2 (the largest eigenvalue of
     # K = KB + omega^2 G): over the speeds it is largest at one of the two ends.
-    fastest = max(rotating_solution(beam, modes, w, direction).frequencies[-1] for w in speeds)
-    validation.window(window, float(fastest), modes, "[window].duration")
-    speed = validation.particle_velocity_bound(beam)
-    particle_velocity = validation.in_range(
-        "[strikes].particle_velocity",
-        st.get("particle_velocity", validation.DEFAULT_PARTICLE_VELOCITY), -speed, speed, "m/s")
-    cols = sec["outputs"]["columns"]
+    fastest = max(rotating_solution(beam, model.modes, w, model.direction).frequencies[-1]
+                  for w in speeds)
+    validation.window(window, float(fastest), model.modes, "[window].duration")
+    return profile
+
+
+def _output_columns(cols):
+    # The validated [outputs].columns, as a tuple.
     if not isinstance(cols, list) or not cols:
         raise ValueError("[outputs].columns must be a non-empty list of output names")
     for c in cols:
         validation.choice("[outputs].columns", c, OUTPUT_COLUMNS)
     if len(set(cols)) != len(cols):
         raise ValueError("[outputs].columns lists a column twice")
-    strike_table = validation.flag("[outputs].strike_table",
-                                   sec["outputs"].get("strike_table", False))
-    flock = parse_flock(sec["flock"], window) if "flock" in doc else None
-    exposure = parse_exposure(sec["exposure"]) if "exposure" in doc else None
-    scene = Scene(text, beam, modes, direction, impact, model.peak_rtol, model.linear_limit,
-                  window, count, seed, particle_velocity, dists, tuple(cols), model.damping,
-                  model.recontact, flock, strike_table,
-                  None if base is None else str(Path(base).resolve()), sampler, exposure,
-                  profile, model.step_tol)
-    _check_speed_outputs(scene)
-    spanwise = [c for c in cols if COLUMNS[c].search in SPAN_SEARCHES]
+    return tuple(cols)
+
+
+def _check_spanwise_outputs(scene):
+    # Spanwise outputs are of single strikes, and the strain and stress need a blade's
+    # section properties.
+    spanwise = [c for c in scene.columns if COLUMNS[c].search in SPAN_SEARCHES]
     if spanwise and scene.sequence:
         raise ValueError(f"[outputs].columns: {spanwise[0]} is an output of single strikes "
                          f"(one free response); a sequence scene (recontact, flock or "
                          f"sequence outputs) cannot ask for it")
     for kind in scene.peaks:
         try:
-            section_check(beam, direction, kind)
+            section_check(scene.beam, scene.model.direction, kind)
         except ValueError as exc:
             raise ValueError(f"[outputs].columns: {exc}") from None
-    return scene
 
 
 def _check_speed_outputs(scene):
@@ -369,10 +390,10 @@ def _check_speed_outputs(scene):
     if scene.sequence:
         raise ValueError(f"[rotor].omega: {why} single strikes only (no recontact, flock or "
                          f"sequence outputs)")
-    if scene.impact.kind != "restitution":
+    if scene.model.impact.kind != "restitution":
         raise ValueError(f"[model].impact must be 'restitution' with a [rotor].omega profile: "
                          f"{why} the rigid impact only")
-    if any(scene.damping):
+    if any(scene.model.damping):
         raise ValueError(f"[model].damping must be 0 with a [rotor].omega profile: {why} the "
                          f"undamped beam only")
     spanwise = [c for c in scene.columns if COLUMNS[c].search in SPAN_SEARCHES]

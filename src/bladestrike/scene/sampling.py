@@ -20,7 +20,7 @@ A point u in [0, 1)^d becomes the strike's parameters through each distribution'
 inverse CDF (:meth:`Distribution.ppf`; the empirical one is discrete: value j where the
 cumulative weight first exceeds u). The blocks are independent scrambles, so a campaign
 of R blocks is R independent randomised-QMC estimates: their spread gives the
-confidence intervals (:mod:`bladestrike.summary`). A flock's strike count is placed the
+confidence intervals (:mod:`bladestrike.risk.statistics`). A flock's strike count is placed the
 same way, one dimension per realization; its strikes' parameters, whose number varies
 from one realization to the next, are drawn independently from the block's generator.
 

@@ -91,7 +91,7 @@ def strike_many(solution, location, mass, restitution,
     peaks : sequence of {"tip", "root", "moment", "strain", "stress", "shear"}
         Maxima to compute; the others are left out (NaN, or for the spanwise ones
         absent) and cost nothing. ``"moment"``, ``"strain"``, ``"stress"`` and ``"shear"``
-        are the spanwise outputs of :mod:`bladestrike.spanwise`, over the free response
+        are the spanwise outputs of :mod:`bladestrike.strikes.spanwise`, over the free response
         after the impact (for the contact and pulse models the phase itself is not
         searched); the strain needs a blade with extreme-fibre distances, the stress also
         its ``youngs_modulus``.

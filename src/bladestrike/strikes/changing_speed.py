@@ -8,8 +8,8 @@ The beam is at rest in the rotating frame at t = 0 and follows
 up to the strike time t_I, where the restitution impact (eq. 16) uses the point's velocity
 omega(t_I) (r + a) + phi(a) . qdot(t_I); after it the window keeps following the profile.
 The integrator is :mod:`bladestrike.kernels.changing_speed` (exponential midpoint steps, step
-doubling, the maxima certified on its closed-form pieces). A constant profile is today's
-constant speed and takes today's path (:func:`bladestrike.strikes.batch.strike_many`): the same
+doubling, the maxima certified on its closed-form pieces). A constant profile is a
+constant speed and takes the constant-speed path (:func:`bladestrike.strikes.batch.strike_many`): the same
 bits at the same cost.
 
 :func:`profile_strike_many` is the batch API; :func:`check_profile` refuses a profile whose
@@ -183,7 +183,7 @@ def integrated_strikes(beam, n, direction, profile, location, mass, restitution,
                        particle_velocity, time, window, peak_rtol, peaks, step_tol,
                        linear_limit):
     """The strikes of :func:`profile_strike_many` through the integrator, whatever the
-    profile (a constant one too: the tests compare that with today's path). Inputs are
+    profile (a constant one too: the tests compare that with the constant-speed path). Inputs are
     validated here except the profile (:func:`check_profile`) and step_tol.
 
     Returns
