@@ -9,8 +9,8 @@ up to the strike time t_I, where the restitution impact (eq. 16) uses the point'
 omega(t_I) (r + a) + phi(a) . qdot(t_I); after it the window keeps following the profile.
 The integrator is :mod:`bladestrike.kernels.changing_speed` (exponential midpoint steps, step
 doubling, the maxima certified on its closed-form pieces). A constant profile is a
-constant speed and takes the constant-speed path (:func:`bladestrike.strikes.batch.strike_many`): the same
-bits at the same cost.
+constant speed and takes the constant-speed path
+(:func:`bladestrike.strikes.batch.strike_many`): the same bits at the same cost.
 
 :func:`profile_strike_many` is the batch API; :func:`check_profile` refuses a profile whose
 speed leaves the beam's range or makes K(omega) indefinite, naming the time and speed.
