@@ -640,12 +640,13 @@ NOTES = [
 
 def format_tables(result):
     """The tables of :func:`run_bench` as Markdown."""
-    sections = (_header_and_tolerance_table, _numpy_table, _modes_table, _converging_table,
-                _solve_ivp_table, _speed_profile_table)
+    sections = (_markdown_header_and_tolerance_table, _markdown_numpy_table,
+                _markdown_modes_table, _markdown_converging_table, _markdown_solve_ivp_table,
+                _markdown_speed_profile_table)
     return "\n".join(line for section in sections for line in section(result))
 
 
-def _header_and_tolerance_table(result):
+def _markdown_header_and_tolerance_table(result):
     # The machine, the scene and the peak-search tolerance rows.
     mc = result["machine"]
     size = result["sizes"]
@@ -672,7 +673,7 @@ def _header_and_tolerance_table(result):
     return lines
 
 
-def _numpy_table(result):
+def _markdown_numpy_table(result):
     # The plain numpy baseline rows.
     lines = ["", "**Plain numpy baseline** (sampled grid + parabola, both peaks, not "
               "certified)", "", "| samples per fastest period | µs/strike | "
@@ -683,7 +684,7 @@ def _numpy_table(result):
     return lines
 
 
-def _modes_table(result):
+def _markdown_modes_table(result):
     # The rows of the mode count.
     lines = ["", "**Number of modes** (restitution model; median over strikes; change = "
               "median relative change from the previous row)", "",
@@ -703,7 +704,7 @@ def _modes_table(result):
     return lines
 
 
-def _converging_table(result):
+def _markdown_converging_table(result):
     # The converging impact models' rows.
     size = result["sizes"]
     lines = ["", "The restitution model does not converge in the number of modes "
@@ -729,7 +730,7 @@ def _converging_table(result):
     return lines
 
 
-def _solve_ivp_table(result):
+def _markdown_solve_ivp_table(result):
     # The solve_ivp baseline rows.
     lines = ["",
               "**scipy solve_ivp** on M q'' + K q = 0 (maxima from the dense output)", "",
@@ -742,7 +743,7 @@ def _solve_ivp_table(result):
     return lines
 
 
-def _speed_profile_table(result):
+def _markdown_speed_profile_table(result):
     # The changing-speed rows.
     sp = result["speed_profile"]
     c = sp["strike"]
