@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from bladestrike.scene.sampling import BLOCK, PARAMETERS, draw, parse_distribution
+from bladestrike.scene.distributions import parse_distribution
+from bladestrike.scene.sampling import BLOCK, PARAMETERS, draw
 
 INF = math.inf
 N = 30000  # spans four random blocks of 8192

@@ -3,8 +3,8 @@
 The event is ``COLUMN > VALUE`` for an output of a scene, per strike. Its random inputs (the
 scene's distributions among time, location, mass, restitution and rotor speed) are written
 as independent standard normal variables z: input i is F_i^-1(Phi(z_i)) (inverse CDF of its
-distribution, :meth:`bladestrike.scene.sampling.Distribution.ppf`), so every method works in the
-standard normal space, where the density is known and smooth. One seeded generator
+distribution, :meth:`bladestrike.scene.distributions.Distribution.ppf`), so every method
+works in the standard normal space, where the density is known and smooth. One seeded generator
 (``PCG64(SeedSequence(seed))``) drives a run: the same scene, event, method and seed give
 the same answer.
 

@@ -18,9 +18,9 @@ evaluations: the first-order estimator is not invariant under a shift of Y (its 
 grows with |E[Y]| / std(Y)), and centring removes that (SALib standardises the same way). A and B
 are the two halves of one scrambled Sobol' point set of
 2 d dimensions and n = 2^m points (scipy.stats.qmc.Sobol), mapped to the inputs through
-their inverse CDFs (:meth:`bladestrike.scene.sampling.Distribution.ppf`). The 95 % intervals are
-bootstrap percentile intervals: the n rows of (A, B, AB_1 .. AB_d) resampled with
-replacement, the indices recomputed each time. These are the estimators of SALib's
+their inverse CDFs (:meth:`bladestrike.scene.distributions.Distribution.ppf`). The 95 %
+intervals are bootstrap percentile intervals: the n rows of (A, B, AB_1 .. AB_d) resampled
+with replacement, the indices recomputed each time. These are the estimators of SALib's
 ``sobol.analyze`` without second-order indices, which the tests hold this module to on the
 same points.
 

@@ -2,8 +2,9 @@
 
     parsing        Scene and Model: a scene file's validation (beam, model, rotor, window,
                    strikes, flock, outputs, exposure)
-    sampling       the distributions of the random strike parameters; seeded,
-                   block-reproducible streams; random, Sobol' and LHS samplers; flocks
+    distributions  the distributions of the strike parameters: one class each, one table
+    sampling       seeded, block-reproducible streams; random, Sobol' and LHS samplers;
+                   flocks
     exposure       strike rate and hours: exceedance frequencies per hour and over hours
     shipped        the scene files that ship with the package
 """

@@ -66,8 +66,9 @@ from ..model.rotating import check_speed_range, rotating_solution
 from ..model.speed_profiles import SpeedProfile, check_profile, parse_profile
 from ..model.stretch import tip_stretch
 from ..outputs import COLUMNS, OUTPUT_COLUMNS, SPAN_SEARCHES, SPEED_COLUMNS, searches
+from .distributions import parse_distribution
 from .exposure import Exposure, parse_exposure
-from .sampling import Flock, parse_distribution, parse_flock
+from .sampling import Flock, parse_flock
 
 #: [beam] keys of a uniform beam, and the sources of a span-varying blade's table.
 _UNIFORM_KEYS = ("E", "I", "rho", "EA")

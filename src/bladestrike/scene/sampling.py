@@ -1,4 +1,4 @@
-"""Distributions of the random strike parameters and the seeded random streams.
+"""The seeded random streams of a campaign's strike parameters, and its samplers.
 
 Randomness is drawn here, at the boundary: kernels only ever see arrays.
 
@@ -20,19 +20,11 @@ A point u in [0, 1)^d becomes the strike's parameters through each distribution'
 inverse CDF (:meth:`Distribution.ppf`; the empirical one is discrete: value j where the
 cumulative weight first exceeds u). The blocks are independent scrambles, so a campaign
 of R blocks is R independent randomised-QMC estimates: their spread gives the
-confidence intervals (:mod:`bladestrike.risk.statistics`). A flock's strike count is placed the
-same way, one dimension per realization; its strikes' parameters, whose number varies
+confidence intervals (:mod:`bladestrike.risk.statistics`). A flock's strike count is
+placed the same way, one dimension per realization; its strikes' parameters, whose number varies
 from one realization to the next, are drawn independently from the block's generator.
 
-A distribution is given in a scene as a number (constant) or a table with ``dist``:
-
-    constant   value
-    uniform    low, high
-    normal     mean, std                      (unbounded: refused for bounded parameters)
-    truncnormal mean, std, low, high          (normal restricted to [low, high])
-    lognormal  median, sigma                  (log X ~ N(log median, sigma^2))
-    beta       a, b, and optionally low, high (a beta(a, b) variable scaled to [low, high])
-    empirical  values, weights (optional)     (discrete: values with probabilities ~ weights)
+The distributions themselves are :mod:`bladestrike.scene.distributions`.
 """
 
 import math
@@ -41,154 +33,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import validation
+from .distributions import U_MIN, Distribution, discrete_ppf, parse_distribution
 
 #: Strikes per random block (fixed: part of the definition of a campaign's rows).
 BLOCK = 8192
 
 #: Random strike parameters in stream order.
 PARAMETERS = ("time", "location", "mass", "restitution", "omega")
-
-DISTRIBUTIONS = ("constant", "uniform", "normal", "truncnormal", "lognormal", "beta", "empirical")
-
-#: Largest |z| that numpy's Generator draws from a standard normal: its ziggurat returns
-#: r + x in the tail, x = -log(1 - u) / r with u < 1 in steps of 2^-53 and
-#: r = 3.6541528853610088, so |z| < r + 53 log(2) / r = 13.71. A lognormal therefore draws
-#: from [median exp(-13.72 sigma), median exp(13.72 sigma)].
-NORMAL_DRAW_LIMIT = 13.72
-
-_KEYS = {
-    "constant": ("value",),
-    "uniform": ("low", "high"),
-    "normal": ("mean", "std"),
-    "truncnormal": ("mean", "std", "low", "high"),
-    "lognormal": ("median", "sigma"),
-    "beta": ("a", "b", "low", "high"),
-    "empirical": ("values", "weights"),
-}
-_OPTIONAL = {"beta": ("low", "high"), "empirical": ("weights",)}
-
-
-@dataclass(frozen=True)
-class Distribution:
-    """A validated distribution of one strike parameter.
-
-    Attributes
-    ----------
-    dist : str
-        One of :data:`DISTRIBUTIONS`.
-    params : tuple of (str, object)
-        Its parameters, as given (empirical values and weights as tuples).
-    """
-
-    dist: str
-    params: tuple
-
-    @property
-    def p(self):
-        return dict(self.params)
-
-    @property
-    def is_constant(self):
-        return self.dist == "constant"
-
-    def support(self):
-        """Closed hull (low, high) of the values the distribution can produce."""
-        p = self.p
-        if self.dist == "constant":
-            return p["value"], p["value"]
-        if self.dist in ("uniform", "truncnormal", "beta"):
-            return p["low"], p["high"]
-        if self.dist == "normal":
-            return -math.inf, math.inf
-        if self.dist == "lognormal":
-            return 0.0, math.inf  # 0 excluded: X > 0 always
-        return min(p["values"]), max(p["values"])
-
-    def draws(self):
-        """Closed hull (low, high) of the values :meth:`sample` can return: the support,
-        except for the normal and the lognormal, whose draws are bounded
-        (:data:`NORMAL_DRAW_LIMIT`)."""
-        p = self.p
-        if self.dist == "normal":
-            spread = NORMAL_DRAW_LIMIT * p["std"]
-            return p["mean"] - spread, p["mean"] + spread
-        if self.dist != "lognormal":
-            return self.support()
-        spread = NORMAL_DRAW_LIMIT * p["sigma"]
-        if spread > 700.0:                     # math.exp overflows past 709.78
-            return 0.0, math.inf
-        return p["median"] * math.exp(-spread), p["median"] * math.exp(spread)
-
-    def sample(self, rng, size):
-        """Draw ``size`` values from the generator ``rng``."""
-        p = self.p
-        if self.dist == "constant":
-            return np.full(size, p["value"])
-        if self.dist == "uniform":
-            return rng.uniform(p["low"], p["high"], size)
-        if self.dist == "normal":
-            return rng.normal(p["mean"], p["std"], size)
-        if self.dist == "truncnormal":
-            from scipy.stats import truncnorm
-
-            a = (p["low"] - p["mean"]) / p["std"]
-            b = (p["high"] - p["mean"]) / p["std"]
-            x = truncnorm.ppf(rng.uniform(0.0, 1.0, size), a, b, loc=p["mean"], scale=p["std"])
-            return np.clip(x, p["low"], p["high"])
-        if self.dist == "lognormal":
-            return rng.lognormal(math.log(p["median"]), p["sigma"], size)
-        if self.dist == "beta":
-            return p["low"] + (p["high"] - p["low"]) * rng.beta(p["a"], p["b"], size)
-        values = np.asarray(p["values"], dtype=float)
-        w = np.asarray(p["weights"], dtype=float)
-        return values[rng.choice(values.size, size=size, p=w / w.sum())]
-
-    def ppf(self, u):
-        """Inverse CDF at probabilities ``u`` (array in [0, 1)): the values a sampler's
-        points become. u is first kept inside [U_MIN, 1 - U_MIN], so that the unbounded
-        distributions stay inside their :meth:`draws` hull."""
-        from scipy import stats
-
-        u = np.clip(u, U_MIN, 1.0 - U_MIN)
-        p = self.p
-        if self.dist == "constant":
-            return np.full(u.shape, p["value"])
-        if self.dist == "uniform":
-            return p["low"] + (p["high"] - p["low"]) * u
-        if self.dist == "normal":
-            return stats.norm.ppf(u, p["mean"], p["std"])
-        if self.dist == "truncnormal":
-            a = (p["low"] - p["mean"]) / p["std"]
-            b = (p["high"] - p["mean"]) / p["std"]
-            x = stats.truncnorm.ppf(u, a, b, loc=p["mean"], scale=p["std"])
-            return np.clip(x, p["low"], p["high"])
-        if self.dist == "lognormal":
-            return p["median"] * np.exp(p["sigma"] * stats.norm.ppf(u))
-        if self.dist == "beta":
-            return p["low"] + (p["high"] - p["low"]) * stats.beta.ppf(u, p["a"], p["b"])
-        return discrete_ppf(p["values"], p["weights"], u)
-
-    def describe(self):
-        """Short text, e.g. ``uniform(low=0, high=10)``."""
-        if self.dist == "constant":
-            return f"{self.p['value']:g}"
-        args = ", ".join(f"{k}={_fmt(v)}" for k, v in self.params)
-        return f"{self.dist}({args})"
-
-
-#: Smallest probability a sampler's point is mapped from: 2^-53, the spacing of doubles
-#: below 1, so that 1 - U_MIN < 1. A normal's inverse CDF there is 8.1 standard deviations,
-#: inside the :data:`NORMAL_DRAW_LIMIT` hull that the scene checks were made for.
-U_MIN = 2.0**-53
-
-
-def discrete_ppf(values, weights, u):
-    """Inverse CDF of the discrete distribution P(values[j]) = weights[j] / sum(weights):
-    values[j] for the first j whose cumulative probability exceeds u."""
-    values = np.asarray(values)
-    cumulative = np.cumsum(np.asarray(weights, dtype=float))
-    j = np.searchsorted(cumulative / cumulative[-1], u, side="right")
-    return values[np.minimum(j, values.size - 1)]
 
 
 def unit_points(sampler, dimensions, rng, size):
@@ -201,94 +52,6 @@ def unit_points(sampler, dimensions, rng, size):
         return qmc.Sobol(dimensions, scramble=True, rng=rng).random_base2(
             int(size).bit_length() - 1)
     return qmc.LatinHypercube(dimensions, rng=rng).random(size)
-
-
-def _fmt(v):
-    if isinstance(v, tuple):
-        return "[" + ", ".join(f"{x:g}" for x in v) + "]"
-    return f"{v:g}"
-
-
-def parse_distribution(key, value, low, high, low_open=False, why="", cap=math.inf):
-    """Build and validate a distribution given in a scene.
-
-    Parameters
-    ----------
-    key : str
-        Name used in messages, e.g. ``"[strikes].mass"``.
-    value : number or dict
-        A constant, or a table with ``dist`` and its parameters.
-    low, high : float
-        Physical range of the parameter; the distribution's support must lie inside.
-    low_open : bool
-        Whether ``low`` itself is excluded (mass > 0).
-    why : str
-        Appended to the message of a support outside the range: where the range comes from.
-    cap : float
-        Largest value accepted for a parameter whose physical range has no upper bound
-        (``high`` inf) but whose arithmetic has: the distribution's draws
-        (:meth:`Distribution.draws`: an unbounded lognormal's are bounded) must stay at
-        or below it, and must be finite.
-
-    Raises
-    ------
-    ValueError
-        Naming ``key`` and the allowed range, for unknown names or keys, missing or
-        invalid parameters, or a support that leaves the physical range.
-    """
-    if not isinstance(value, dict):
-        value = {"dist": "constant", "value": value}
-    dist = validation.choice(f"{key}.dist", value.get("dist"), DISTRIBUTIONS)
-    validation.known_keys(key, value, ("dist",) + _KEYS[dist])
-    params = []
-    for name in _KEYS[dist]:
-        if name not in value:
-            if name in _OPTIONAL.get(dist, ()):
-                continue
-            raise ValueError(f"{key}: dist = {dist!r} requires {name!r}")
-        v = value[name]
-        if name in ("values", "weights"):
-            if not isinstance(v, list) or not v:
-                raise ValueError(f"{key}.{name} must be a non-empty list of numbers")
-            v = tuple(validation.finite(f"{key}.{name}", x) for x in v)
-        else:
-            v = validation.finite(f"{key}.{name}", v)
-        params.append((name, v))
-    p = dict(params)
-    if dist == "beta":
-        p.setdefault("low", 0.0)
-        p.setdefault("high", 1.0)
-        params = [(k, p[k]) for k in _KEYS["beta"]]
-    if dist in ("uniform", "truncnormal", "beta") and not p["low"] < p["high"]:
-        raise ValueError(f"{key}: low must be < high, got low = {p['low']:g}, high = {p['high']:g}")
-    for name in ("std", "sigma", "median", "a", "b"):
-        if name in p and not p[name] > 0:
-            raise ValueError(f"{key}.{name} must be > 0, got {p[name]:g}")
-    if dist == "empirical":
-        w = p.get("weights")
-        if w is None:
-            params.append(("weights", (1.0,) * len(p["values"])))
-        elif len(w) != len(p["values"]) or min(w) < 0 or sum(w) <= 0:
-            raise ValueError(f"{key}.weights must be {len(p['values'])} numbers >= 0 with a "
-                             f"positive sum")
-    d = Distribution(dist, tuple(params))
-    lo, hi = d.support()
-    bad_low = lo <= low if low_open else lo < low
-    # lognormal values are > 0 even though its hull starts at 0 (unless they underflow).
-    if dist == "lognormal" and low_open and low == 0.0:
-        bad_low = not d.draws()[0] > 0.0
-    if bad_low or hi > high:
-        rng = f"{'(' if low_open else '['}{low:g}, {high:g}]"
-        raise ValueError(f"{key}: {d.describe()} can produce values in [{lo:g}, {hi:g}], "
-                         f"outside the allowed range {rng}{why}")
-    bottom, top = d.draws()
-    if not (math.isfinite(bottom) and math.isfinite(top)):
-        raise ValueError(f"{key}: {d.describe()} can draw values in [{bottom:g}, {top:g}]; "
-                         f"its draws must be finite")
-    if not top <= cap:
-        raise ValueError(f"{key}: {d.describe()} can draw values up to {top:g}, above the "
-                         f"largest accepted, {cap:g}{why}")
-    return d
 
 
 def block_generator(seed, block):
