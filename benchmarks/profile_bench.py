@@ -65,7 +65,7 @@ from bladestrike.campaign.store import Store
 from bladestrike.commands.bench import machine
 from bladestrike.kernels import layouts, peak
 from bladestrike.kernels.batch import finish_strikes, setup_strikes
-from bladestrike.kernels.location_table import rest_peak
+from bladestrike.kernels.location_table import table_peak
 from bladestrike.kernels.peak import workspace
 from bladestrike.kernels.restitution import restitution_strikes
 from bladestrike.model.modes import mode_table
@@ -81,10 +81,11 @@ SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "bench.toml"
 
 @numba.njit(cache=False)
 def _certified(spec, b, xi, duration, rtol, beta, peaks, floats):
-    # Whether the location table certifies each strike's maximum (kernels.rest.rest_peak).
+    # Whether the location table certifies each strike's maximum
+    # (kernels.location_table.table_peak).
     out = np.empty(b.shape[0], dtype=np.bool_)
     for i in range(b.shape[0]):
-        out[i] = rest_peak(spec, b[i], xi[i], duration, rtol, beta, peaks, floats)[0]
+        out[i] = table_peak(spec, b[i], xi[i], duration, rtol, beta, peaks, floats)[0]
     return out
 
 

@@ -1,4 +1,5 @@
-"""Window maxima from the location table (kernels/rest.py) against an independent reference.
+"""Window maxima from the location table (kernels/location_table.py) against an independent
+reference.
 
 A maximum taken from the table carries the peak search's certificate: it is a value of |y|,
 and max |y| <= M (1 + rtol) + noise. Each test holds the table's maxima against a dense
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike_many
-from bladestrike.kernels.location_table import rest_peak
+from bladestrike.kernels.location_table import table_peak
 from bladestrike.kernels.peak import peak_tables, workspace
 from bladestrike.strikes import location_table
 from bladestrike.strikes.free_response import output_coefficients, solution_spectrum
@@ -135,27 +136,28 @@ def test_table_certifies_most_strikes_and_refuses_what_it_cannot_bound(name, rng
     coef = output_coefficients(sol)
     xi = location / L
     tables = peak_tables(spec, window)
-    rest = location_table.location_table(sol, spec, coef, window, RTOL,
-                                         np.array([True, False]), xi, tables, on_threads)
+    loc_table = location_table.location_table(sol, spec, coef, window, RTOL,
+                                              np.array([True, False]), xi, tables, on_threads)
     floats = workspace(n, tables[0])[0]
     certified = 0
     for i in range(200):
         b = coef[0] * r["modal"][i, 1] / spec[2]
-        found, peak, _ = rest_peak(spec, b, xi[i], window, RTOL, rest[1][0], rest[2][0],
-                                   floats)
+        found, peak, _ = table_peak(spec, b, xi[i], window, RTOL, loc_table[1][0],
+                                    loc_table[2][0], floats)
         certified += found
         # Perturbed amplitudes: a share of every mode's size, up to a tenth of the largest.
         scale = np.abs(b).max() * 10.0 ** rng.uniform(-9, -1)
         bent = b + scale * rng.normal(size=n)
-        found, peak, _ = rest_peak(spec, bent, xi[i], window, RTOL, rest[1][0], rest[2][0],
-                                   floats)
+        found, peak, _ = table_peak(spec, bent, xi[i], window, RTOL, loc_table[1][0],
+                                    loc_table[2][0], floats)
         if found:
             ref, _ = damped_max_abs(bent, spec, window)
             slack = _slack(bent, spec, window) + peak_noise(np.zeros(n), bent)
             assert ref / (1.0 + RTOL) - slack <= peak <= ref + slack
     assert certified >= 0.95 * 200
     # At the root the table's shape vanishes: nothing to scale, refused.
-    found, _, _ = rest_peak(spec, np.ones(n), 0.0, window, RTOL, rest[1][0], rest[2][0], floats)
+    found, _, _ = table_peak(spec, np.ones(n), 0.0, window, RTOL, loc_table[1][0],
+                             loc_table[2][0], floats)
     assert not found
 
 

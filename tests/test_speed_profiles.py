@@ -31,6 +31,7 @@ from bladestrike.strikes.changing_speed import (
     profile_strike_many,
     system_arrays,
 )
+from bladestrike.strikes.options import StrikeOptions
 from bounds import EPS, magnus_error_bound, output_norm
 
 #: Relative accuracy of the DOP853 reference at rtol 1e-12 (its tolerance, with a factor
@@ -227,7 +228,8 @@ def test_integrator_on_a_constant_profile_is_todays_response():
     profile = ramp([0.0, 1.0], [5.0, 5.0])
     loc = np.array([1.0, 3.0, 5.0])
     got, _ = integrated_strikes(PAPER_BEAM, 7, "chordwise", profile, loc, 0.1, 1.0, 0.0,
-                                np.full(3, 1.0), 5.0, 1e-9, ("tip", "root"), 1e-6, 0.1)
+                                np.full(3, 1.0), 5.0,
+                                StrikeOptions(peak_rtol=1e-9, step_tol=1e-6), ("tip", "root"))
     today = strike_many(rotating_solution(PAPER_BEAM, 7, 5.0), loc, 0.1, 1.0, time=1.0,
                         peak_rtol=1e-9)
     for key in ("beam_velocity", "impulse", "energy"):
@@ -283,7 +285,8 @@ def test_long_window_after_the_run_up_is_todays_free_response():
     beam, n = PAPER_BEAM, 7
     profile = spin_up(5.0, 2.0)
     got, tip_before = integrated_strikes(beam, n, "chordwise", profile, 5.0, 0.1, 1.0, 0.0,
-                                         np.array([3.0]), 40.0, 1e-9, ("tip",), 1e-7, 0.1)
+                                         np.array([3.0]), 40.0,
+                                         StrikeOptions(peak_rtol=1e-9, step_tol=1e-7), ("tip",))
     (mats, load, coef, cinv, *_), _ = system_arrays(beam, n, "chordwise")
     # The state at t_I again, to hand to the constant-speed path (q = C^-T p).
     from bladestrike.kernels.changing_speed import march

@@ -40,7 +40,7 @@ _LAZY = {
     "read_table": ".model.blade",
     "SpeedProfile": ".model.speed_profiles", "spin_up": ".model.speed_profiles",
     "ramp": ".model.speed_profiles",
-    "profile_strike_many": ".strikes.changing_speed",
+    "profile_strike_many": ".strikes.changing_speed", "StrikeOptions": ".strikes.options",
     "Scene": ".scene.parsing", "load_scene": ".scene.parsing", "parse_scene": ".scene.parsing",
     "run_campaign": ".campaign.run", "read_campaign": ".campaign.parquet",
     "read_strikes": ".campaign.parquet", "read_probability": ".campaign.evaluations",

@@ -96,18 +96,15 @@ def _strike_rows(scene, p, out):
         r = profile_strike_many(scene.beam, scene.model.modes, scene.profile, p["location"],
                                 p["mass"], p["restitution"], scene.particle_velocity,
                                 time=p["time"], direction=scene.model.direction,
-                                window=scene.window, peak_rtol=scene.model.peak_rtol,
-                                peaks=scene.peaks, step_tol=scene.model.step_tol,
-                                linear_limit=scene.model.linear_limit, columns=extra)
+                                window=scene.window, peaks=scene.peaks, columns=extra,
+                                options=scene.model)
         for c in scene.columns:
             out[c][:] = r[c]
         return
     for omega, idx in _speed_groups(p["omega"]):
         r = strike_many(_solution(scene, omega), p["location"][idx], p["mass"][idx],
                         p["restitution"][idx], scene.particle_velocity, time=p["time"][idx],
-                        window=scene.window, peak_rtol=scene.model.peak_rtol, peaks=scene.peaks,
-                        linear_limit=scene.model.linear_limit, impact=scene.model.impact,
-                        damping=scene.model.damping)
+                        window=scene.window, peaks=scene.peaks, options=scene.model)
         r.update(speed_columns(scene.beam, extra, np.full(r["impulse"].size, omega), 0.0))
         for c in scene.columns:
             out[c][idx] = r[c]
@@ -142,10 +139,8 @@ def _sequence_rows(scene, seed, start, stop, p, cols, out):
         r = sequence_many(_solution(scene, omega), sub, strikes["arrival"][sel],
                           strikes["location"][sel], strikes["mass"][sel],
                           strikes["restitution"][sel], scene.particle_velocity,
-                          time=p["time"][idx], window=scene.window, peak_rtol=scene.model.peak_rtol,
-                          peaks=scene.peaks,
-                          recontact=scene.model.recontact, linear_limit=scene.model.linear_limit,
-                          impact=scene.model.impact, damping=scene.model.damping)
+                          time=p["time"][idx], window=scene.window, peaks=scene.peaks,
+                          options=scene.model)
         for c in scene.columns:
             out[c][idx] = r[c]
         for k, v in r["per_strike"].items():

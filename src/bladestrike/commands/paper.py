@@ -71,13 +71,12 @@ class FigureScene:
     def strikes(self):
         """Yield (sweep value, StrikeResult) for every value of the sweep, each computed
         with every option of the scene's [model] (impact model, damping, ...)."""
-        options = self.model.strike_options()
         for v in self.values:
             p = dict(self.strike, **{self.parameter: float(v)})
             sol = rotating_solution(self.beam, self.model.modes, p["omega"],
                                     self.model.direction)
             yield float(v), strike(sol, p["location"], p["mass"], p["restitution"],
-                                   time=p["time"], window=p["window"], **options)
+                                   time=p["time"], window=p["window"], options=self.model)
 
 
 def load_figure_scene(path):

@@ -30,7 +30,7 @@ so a strike's values do not depend on the number of threads.
 import numpy as np
 
 from .._jit import inline_kernel, kernel
-from .free_response import advance, vibration_energy
+from .free_response import free_state, vibration_energy
 from .layouts import (
     MODEL_HUB_RADIUS,
     MODEL_LENGTH,
@@ -45,24 +45,14 @@ from .layouts import (
     STRIKE_LOCATION,
     STRIKE_VELOCITY,
 )
-from .location_table import rest_peak
-from .modes import modal_point, transpose_times
+from .location_table import table_peak
+from .modes import matvec, matvec_transposed, modal_point
 from .peak import table_buffers, window_peak, workspace
 
 #: Fewest strikes of a range run on one thread (its work buffers are allocated once per
 #: range: allocation inside the strike loop would make the threads contend for the
 #: allocator).
 STRIKES_PER_BLOCK = 64
-
-
-@inline_kernel
-def _times(matrix, vector, out):
-    # out = matrix @ vector with explicit loops.
-    for j in range(matrix.shape[0]):
-        acc = 0.0
-        for k in range(matrix.shape[1]):
-            acc += matrix[j, k] * vector[k]
-        out[j] = acc
 
 
 @inline_kernel
@@ -142,10 +132,10 @@ def setup_strikes(lo, hi, model, vectors, mass_matrix, table, strikes, state, p,
         v_rigid = rigid * omega * (hub + location)
         approach = v_rigid
         if state.shape[0] > 0:
-            _times(mass_matrix, state[i, 0], mq)
-            transpose_times(vectors, mq, before[i, 0])
-            _times(mass_matrix, state[i, 1], mq)
-            transpose_times(vectors, mq, before[i, 1])
+            matvec(mass_matrix, state[i, 0], mq)
+            matvec_transposed(vectors, mq, before[i, 0])
+            matvec(mass_matrix, state[i, 1], mq)
+            matvec_transposed(vectors, mq, before[i, 1])
             for k in range(n):
                 approach += phi[k] * state[i, 1, k]
         else:
@@ -158,7 +148,7 @@ def setup_strikes(lo, hi, model, vectors, mass_matrix, table, strikes, state, p,
 
 @kernel
 def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, out, modal,
-                   tables, rest):
+                   tables, loc_table):
     """Stage 3 of a strike batch for strikes lo .. hi - 1: energy, modal initial conditions
     and window maxima.
 
@@ -186,14 +176,14 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
         Written when K = N: the free response's (eta, eta') referred to the impact instant.
     tables : tuple
         The window's peak tables (:func:`bladestrike.kernels.peak.peak_tables`).
-    rest : tuple
+    loc_table : tuple
         (xi (N,), beta (2, K + 1, n), peaks (2, K + 1, node_columns(n))): the strikes'
         locations a / L and the location tables of :mod:`bladestrike.kernels.location_table`, filled
         at the nodes of every strike's interval (K = 0: none). A strike that leaves the beam
         at rest before an instantaneous impact takes its maximum from them when they
         certify it, and the full search otherwise.
     """
-    xi, rest_beta, rest_peaks = rest
+    xi, table_beta, table_peaks = loc_table
     n = spec.shape[1]
     work = workspace(n, tables[0])
     own = table_buffers(n)
@@ -205,11 +195,11 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
         out[OUT_ENERGY, i] = vibration_energy(spec, after[i, 0], after[i, 1])
         if modal.shape[0] > 0:
             # The free response from t_end, extended back to the start of the impact.
-            advance(spec, after[i, 0], after[i, 1], -t_end, eta0, etadot0)
+            free_state(spec, after[i, 0], after[i, 1], -t_end, eta0, etadot0)
             for k in range(n):
                 modal[i, 0, k] = eta0[k]
                 modal[i, 1, k] = etadot0[k]
-        at_rest = rest_beta.shape[1] > 0 and t_end == 0.0
+        at_rest = table_beta.shape[1] > 0 and t_end == 0.0
         for k in range(n):
             at_rest = at_rest and after[i, 0, k] == 0.0
         for w in range(2):
@@ -221,8 +211,8 @@ def finish_strikes(lo, hi, spec, coef, duration, rtol, want, after, phase_max, o
             if at_rest:
                 for k in range(n):
                     b[k] = coef[w, k] * after[i, 1, k] / spec[2, k]
-                found, peak, tau = rest_peak(spec, b, xi[i], duration, rtol, rest_beta[w],
-                                             rest_peaks[w], work[0])
+                found, peak, tau = table_peak(spec, b, xi[i], duration, rtol, table_beta[w],
+                                             table_peaks[w], work[0])
                 if found:
                     out[row, i] = peak
                     out[row + 1, i] = tau

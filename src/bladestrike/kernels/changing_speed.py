@@ -108,7 +108,7 @@ def _freeze(mats, load, omega, rate, lam, vecs, static):
 
 
 @kernel
-def _advance(lam, vecs, static, state, tau, out, z):
+def _frozen_state(lam, vecs, static, state, tau, out, z):
     # The frozen closed form from ``state`` over tau into ``out`` (2, n); z (2, n) receives
     # the start's modal coordinates (U^T p - z_s, U^T p').
     n = lam.shape[0]
@@ -211,9 +211,9 @@ def _record_stops(lam, vecs, static, state, mid, t, h, stops, at_stops, js, full
     # a work array. Returns the index of the next stop.
     while js < stops.shape[0] and stops[js] <= t + h:
         if stops[js] <= t + 0.5 * h:
-            _advance(lam[1], vecs[1], static[1], state, stops[js] - t, at_stops[js], full)
+            _frozen_state(lam[1], vecs[1], static[1], state, stops[js] - t, at_stops[js], full)
         else:
-            _advance(lam[2], vecs[2], static[2], mid, stops[js] - t - 0.5 * h, at_stops[js],
+            _frozen_state(lam[2], vecs[2], static[2], mid, stops[js] - t - 0.5 * h, at_stops[js],
                      full)
         js += 1
     return js
@@ -314,9 +314,9 @@ def march(mats, load, coef, header, pieces, t0, t1, state, control, stops, at_st
                 break
         if not ok:
             return MARCH_INDEFINITE, steps, fail_t, profile_speed(header, pieces, fail_t)[0]
-        _advance(lam[0], vecs[0], static[0], state, h, full, z[0])
-        _advance(lam[1], vecs[1], static[1], state, 0.5 * h, mid, z[1])
-        _advance(lam[2], vecs[2], static[2], mid, 0.5 * h, end, z[2])
+        _frozen_state(lam[0], vecs[0], static[0], state, h, full, z[0])
+        _frozen_state(lam[1], vecs[1], static[1], state, 0.5 * h, mid, z[1])
+        _frozen_state(lam[2], vecs[2], static[2], mid, 0.5 * h, end, z[2])
         for r in range(2):
             for k in range(n):
                 full[r, k] = end[r, k] - full[r, k]

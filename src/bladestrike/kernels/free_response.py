@@ -46,7 +46,7 @@ def free_mode(spec, k, eta, etadot, t):
 
 
 @inline_kernel
-def advance(spec, eta, etadot, tau, eta_out, etadot_out):
+def free_state(spec, eta, etadot, tau, eta_out, etadot_out):
     """Free response of every mode from (eta, eta') over tau [s] (any sign) into the outputs."""
     if tau == 0.0:
         # Element by element: an array assignment compiles numba's shape-checking code.

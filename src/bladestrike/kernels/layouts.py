@@ -46,7 +46,7 @@ MODEL_LENGTH = 2           # [m]
 MODEL_RIGID = 3            # rigid impact-point speed factor: 1 chordwise, 0 flapwise
 MODEL_SIZE = 4
 
-# profile (kernels.profile): a hub-speed profile's code and spin-up parameters
+# profile (kernels.speed_profiles): a hub-speed profile's code and spin-up parameters
 PROFILE_CODE = 0           # PROFILE_PIECEWISE or PROFILE_SPIN_UP
 PROFILE_FINAL = 1          # final speed of a spin-up [rad/s]
 PROFILE_DURATION = 2       # duration of a spin-up [s]
@@ -136,7 +136,7 @@ FLAG_ROWS = 2
 MODAL_STATE = 0            # rows MODAL_STATE, MODAL_STATE + 1: eta, eta' now
 MODAL_AFTER = 2            # the same two rows at the end of an impact phase
 MODAL_BACK = 4             # the same two rows extended back to 0 (the window's peak search)
-MODAL_A = 6                # amplitude buffers a, b (kernels.free.amplitudes)
+MODAL_A = 6                # amplitude buffers a, b (kernels.free_response.amplitudes)
 MODAL_B = 7
 MODAL_PHI = 8              # eigenfunctions phi_k(a / L) at an arriving particle's point
 MODAL_ROWS = 9

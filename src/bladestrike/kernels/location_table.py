@@ -26,7 +26,7 @@ times of the four nodes around x when they are one peak, where it has usually co
 already; the table holds the phasors exp(s_k tau_j), so that no sine or cosine is taken)
 gives values M that |y| takes. When B <= M (1 + rtol) + noise (noise of
 :mod:`.peak`, less the rounding of B itself), M is certified exactly as the full search
-certifies its maximum: :func:`rest_peak` returns it; otherwise the caller runs the full
+certifies its maximum: :func:`table_peak` returns it; otherwise the caller runs the full
 search. The remainder r is of order h^2 beta'' (h = 1 / K), so the bound is tight where
 F(a) is smooth; it fails near a location where the window's maximum passes from one peak
 to another (F has a kink there) and near the root, where F vanishes like a^2 while r does
@@ -43,10 +43,10 @@ from .peak import (
     _WORK_A,
     _WORK_B,
     ROUNDOFF_FACTOR,
-    _advance,
     _derivatives,
     _peak_search,
     _rotate,
+    _shift_amplitudes,
     workspace,
 )
 from .peak import _polish_inline as _polish
@@ -67,14 +67,14 @@ def node_columns(n):
 @inline_kernel
 def _nodes(u, intervals):
     # For u = x K: the interval j of x, [x_j, x_(j+1)], and the middle m of the four nodes
-    # m - 1 .. m + 2 around it (m = j kept in 1..K - 2): the nodes rest_peak reads.
+    # m - 1 .. m + 2 around it (m = j kept in 1..K - 2): the nodes table_peak reads.
     j = min(intervals - 1, max(0, int(u)))
     return j, min(intervals - 2, max(1, j))
 
 
 @kernel
 def used_nodes(xi, used):
-    """Mark in ``used`` (bool, shape (K + 1,)) the nodes that :func:`rest_peak` reads for
+    """Mark in ``used`` (bool, shape (K + 1,)) the nodes that :func:`table_peak` reads for
     strikes at the locations ``xi`` (a / L in [0, 1]): j, j + 1 of each one's interval
     [x_j, x_(j+1)] and m - 1 .. m + 2, m = j kept in 1..K - 2."""
     intervals = used.shape[0] - 1
@@ -87,7 +87,7 @@ def used_nodes(xi, used):
 
 
 @kernel
-def fill_rest_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rtol, want,
+def fill_table_nodes(lo, hi, nodes, spec, coef, vectors, table, duration, node_rtol, want,
                     beta, peaks, tables):
     """The location table's nodes ``nodes[lo:hi]`` for the outputs in ``want``.
 
@@ -166,13 +166,13 @@ def _polished(spec, b, peaks, node, shift, duration, floats):
     for k in range(n):
         floats[_WORK_A, k], floats[_WORK_B, k] = _rotate(
             0.0, b[k], peaks[node, NODE_PHASOR + k], peaks[node, NODE_PHASOR + n + k])
-    _advance(spec, floats, shift, spec[0, n - 1])
+    _shift_amplitudes(spec, floats, shift, spec[0, n - 1])
     y, _, _, t, _ = _polish(spec, floats, 0.0, -start, duration - start, spec[0, n - 1])
     return abs(y), start + t
 
 
 @inline_kernel
-def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
+def table_peak(spec, b, x, duration, rtol, beta, peaks, floats):
     """The certified maximum of |y| for y = sum_k b_k g_k at location x from the table.
 
     Parameters
@@ -217,15 +217,15 @@ def rest_peak(spec, b, x, duration, rtol, beta, peaks, floats):
     if not vv > 0.0:
         return False, 0.0, 0.0
     lam = vb / vv
-    rest = 0.0
+    residual = 0.0
     total = 0.0
     size = 0.0
     for k in range(n):
         v = (1.0 - t) * beta[j, k] + t * beta[j + 1, k]
-        rest += abs(b[k] - lam * v)
+        residual += abs(b[k] - lam * v)
         total += abs(b[k])
         size += abs(lam * v)
-    bound = abs(lam) * ((1.0 - t) * peaks[j, NODE_BOUND] + t * peaks[j + 1, NODE_BOUND]) + rest
+    bound = abs(lam) * ((1.0 - t) * peaks[j, NODE_BOUND] + t * peaks[j + 1, NODE_BOUND]) + residual
     # The rounding of the bound: each of its terms is a sum of at most 2 n + 6 rounded
     # operations on numbers no larger than ``size`` and the node bounds.
     bound += 4.0 * (2 * n + 6) * _EPS * (total + size + bound)

@@ -115,7 +115,17 @@ def eval_phi_at(table, xi, out):
 
 
 @inline_kernel
-def transpose_times(matrix, vector, out):
+def matvec(matrix, vector, out):
+    """out = matrix @ vector with explicit loops (no BLAS call, no allocation)."""
+    for j in range(matrix.shape[0]):
+        acc = 0.0
+        for k in range(matrix.shape[1]):
+            acc += matrix[j, k] * vector[k]
+        out[j] = acc
+
+
+@inline_kernel
+def matvec_transposed(matrix, vector, out):
     """out = matrix^T @ vector with explicit loops (no BLAS call, no allocation)."""
     for k in range(matrix.shape[1]):
         acc = 0.0
@@ -129,4 +139,4 @@ def modal_point(table, vectors, xi, phi, out):
     """The point's modal vector p = V^T phi(xi) into ``out`` (n,) (``phi`` (n,): written
     with the eigenfunction values phi(xi)); V: M-orthonormal modes (n, n) in columns."""
     eval_phi_at(table, xi, phi)
-    transpose_times(vectors, phi, out)
+    matvec_transposed(vectors, phi, out)

@@ -118,7 +118,7 @@ import math
 import numpy as np
 
 from .._jit import inline_kernel, kernel
-from .free_response import advance, amplitudes, exp_phase
+from .free_response import amplitudes, exp_phase, free_state
 from .free_response import phasor as _phasor
 
 #: Fine grid intervals per period of the fastest mode (at least; rounded up so that the
@@ -429,7 +429,7 @@ def _hermite_max(y0, y1, m0, m1, h):
 
 
 @inline_kernel
-def _advance(spec, floats, step, fastest):
+def _shift_amplitudes(spec, floats, step, fastest):
     # The amplitudes in the work rows of ``floats`` moved on by ``step`` [s]: a step with
     # Omega_k |step| <= TAYLOR_PHASE (``fastest`` = Omega_n) rotates by a Taylor series of
     # exp, of the order its phase needs (truncation below 3e-21), evaluated by Horner's
@@ -473,12 +473,12 @@ def _polish(spec, floats, t, lo, hi, fastest):
     # as the amplitudes at the last accepted point. Returns (y, y', y'') there, its offset
     # and the number of evaluations. Quadratic convergence: it stops where the next step
     # would change the value by at most about 4 eps |y| (the point is then within
-    # sqrt(4 eps |y / y''|) of the critical point); steps rotate by _advance.
+    # sqrt(4 eps |y / y''|) of the critical point); steps rotate by _shift_amplitudes.
     step = 0.0
     evaluations = 0
     for i in range(NEWTON_STEPS + 1):
         if i > 0:
-            _advance(spec, floats, step, fastest)
+            _shift_amplitudes(spec, floats, step, fastest)
             t += step
         y, yp, ypp = _derivatives(spec, floats, _WORK_A)
         evaluations += 1
@@ -491,7 +491,7 @@ def _polish(spec, floats, t, lo, hi, fastest):
     return y, yp, ypp, t, evaluations
 
 
-#: The same Newton inlined into its caller: the location table's path (kernels.rest) calls
+#: The same Newton inlined into its caller: the location table's path (kernels.location_table) calls
 #: it once a strike, where a call's reference counts cost as much as the step; the full
 #: search keeps the one compiled copy above, which bounds its compilation time.
 _polish_inline = inline_kernel(_polish.py_func)
@@ -642,10 +642,10 @@ def _resolve(spec, rtol, noise, hermite, sums, best, tbest, polished, ncand, j0,
     # new (best, tbest, polished, evaluations).
     n = spec.shape[1]
     fastest = spec[0, n - 1]
-    total, slope_sum, curvature, third = sums
+    d0, d1, d2, d3 = sums
     e0 = 0.5 * noise
-    e1 = e0 * slope_sum / total
-    e2 = e0 * curvature / total
+    e1 = e0 * d1 / d0
+    e2 = e0 * d2 / d0
     evaluations = 0
     for _ in range(ncand):
         c = 0
@@ -686,7 +686,7 @@ def _resolve(spec, rtol, noise, hermite, sums, best, tbest, polished, ncand, j0,
             # The Taylor ball around the polished point (module docstring, stage 2).
             r = max(abs(t), abs(h - t))
             c2 = abs(ypp) - e2
-            if (y * ypp < 0.0 and c2 > 0.0 and third * r <= 3.0 * c2
+            if (y * ypp < 0.0 and c2 > 0.0 and d3 * r <= 3.0 * c2
                     and (abs(ypp) + e2) * r * r <= 2.0 * abs(y)
                     and abs(y) + e0 + (abs(yp) + e1) * r <= best * (1.0 + rtol) + noise):
                 continue
@@ -709,21 +709,21 @@ def _radii(a, b, spec, floats):
     # over the modes after the s slowest (T_s). Returns D_0 .. D_3 (module docstring).
     n = a.shape[0]
     freq = spec[0]
-    total = 0.0
-    slope_sum = 0.0
-    curvature = 0.0
-    third = 0.0
+    d0 = 0.0
+    d1 = 0.0
+    d2 = 0.0
+    d3 = 0.0
     for k in range(n):
         r = math.hypot(a[k], b[k])
         floats[_RADIUS, k] = r
-        total += r
-        slope_sum += r * freq[k]
-        curvature += r * freq[k] * freq[k]
-        third += r * freq[k] * freq[k] * freq[k]
+        d0 += r
+        d1 += r * freq[k]
+        d2 += r * freq[k] * freq[k]
+        d3 += r * freq[k] * freq[k] * freq[k]
     floats[_TAIL, n] = 0.0
     for k in range(n - 1, -1, -1):
         floats[_TAIL, k] = floats[_TAIL, k + 1] + floats[_RADIUS, k]
-    return total, slope_sum, curvature, third
+    return d0, d1, d2, d3
 
 
 @inline_kernel
@@ -732,15 +732,15 @@ def _allowance(spec, floats, s, width):
     # interpolant's maximum: the tail T_s, the Hermite remainder and the rounding of the
     # single-precision samples (module docstring, stage 1). Returns it and sum_{k<s} R_k.
     low = 0.0
-    slope_sum = 0.0
+    d1_low = 0.0
     fourth = 0.0
     for k in range(s):
         x = spec[0, k] * width
         low += floats[_RADIUS, k]
-        slope_sum += floats[_RADIUS, k] * spec[0, k]
+        d1_low += floats[_RADIUS, k] * spec[0, k]
         fourth += floats[_RADIUS, k] * x * x * x * x
     scale = GRID_ROUNDING * (2 * s + 15) * _EPS32
-    return floats[_TAIL, s] + fourth / 384.0 + scale * (low + width * slope_sum), low
+    return floats[_TAIL, s] + fourth / 384.0 + scale * (low + width * d1_low), low
 
 
 @inline_kernel
@@ -998,8 +998,8 @@ def _peak_search(a, b, spec, duration, rtol, tables, work):
     head, grid, nodes, levels, rot = tables
     floats, stack, samples, candidates = work
     n = a.shape[0]
-    total, slope_sum, curvature, third = _radii(a, b, spec, floats)
-    if total == 0.0 or duration == 0.0 or not math.isfinite(total):
+    d0, d1, d2, d3 = _radii(a, b, spec, floats)
+    if d0 == 0.0 or duration == 0.0 or not math.isfinite(d0):
         y0 = 0.0
         for k in range(n):
             y0 += a[k]
@@ -1007,10 +1007,10 @@ def _peak_search(a, b, spec, duration, rtol, tables, work):
     h = head[1, 0]
     intervals = int(head[1, 1])
     g = int(head[1, 2])
-    noise = ROUNDOFF_FACTOR * n * _EPS * total
-    sums = (total, slope_sum, curvature, third)
+    noise = ROUNDOFF_FACTOR * n * _EPS * d0
+    sums = (d0, d1, d2, d3)
     hermite, _ = _allowance(spec, floats, n, h)
-    err_y = GRID_ROUNDING * (2 * n + 15) * _EPS32 * total
+    err_y = GRID_ROUNDING * (2 * n + 15) * _EPS32 * d0
     lvl, stride, low, coarse_row, allowance = _choose_level(spec, floats, h, levels,
                                                             int(head[1, 3]))
     best = -1.0
@@ -1149,7 +1149,7 @@ def window_peak(spec, c, eta, etadot, start, duration, rtol, tables, work, a, b,
     """
     # Inlined into the caller: as a kernel of its own it would compile one more copy of
     # the whole search (numba links every callee into each caller's library).
-    advance(spec, eta, etadot, -start, back[0], back[1])
+    free_state(spec, eta, etadot, -start, back[0], back[1])
     amplitudes(spec, c, back[0], back[1], a, b)
     peak, tau, _ = _peak_search(a, b, spec, duration, rtol, tables, work)
     if tau < start:

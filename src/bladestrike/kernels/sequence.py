@@ -69,7 +69,7 @@ import numpy as np
 from .._jit import inline_kernel, kernel
 from .batch import approach_speed, clear_maxima, copy_state
 from .contact import contact_damping, contact_impact, sticking_phase
-from .free_response import advance, amplitudes, dot, vibration_energy
+from .free_response import amplitudes, dot, free_state, vibration_energy
 from .layouts import (
     CODE_CONTACT,
     CODE_PULSE,
@@ -349,7 +349,7 @@ def _fly(spec, t, t_event, who, count, p, particles, flags, modal, series, tally
     and the particles whose following time has run out by t_event (but ``who``, the
     particle of the event there) are dropped, flagged in ``tally`` when not proven
     separated for good. Parameters as :func:`_next_event`."""
-    advance(spec, modal[MODAL_STATE], modal[MODAL_STATE + 1], t_event - t, modal[MODAL_AFTER],
+    free_state(spec, modal[MODAL_STATE], modal[MODAL_STATE + 1], t_event - t, modal[MODAL_AFTER],
             modal[MODAL_AFTER + 1])
     for q in range(count):
         particles[PARTICLE_Y, q] += particles[PARTICLE_VELOCITY, q] * (t_event - t)

@@ -9,7 +9,7 @@ the time since impact from which it holds [s] (the contact or pulse duration), `
 import numpy as np
 
 from .._jit import kernel
-from .free_response import advance, amplitudes
+from .free_response import amplitudes, free_state
 from .peak import table_buffers, window_peak, workspace
 
 
@@ -52,7 +52,7 @@ def station_peaks(lo, hi, coef, modal, spec, start, window, rtol, tables, out):
     # Rounding allowance of the amplitude-sum bound (a sum of n hypot values).
     slack = 1.0 + 4.0 * (n + 2) * np.finfo(np.float64).eps
     for s in range(lo, hi):
-        advance(spec, modal[s, 0], modal[s, 1], start[s], eta, etadot)
+        free_state(spec, modal[s, 0], modal[s, 1], start[s], eta, etadot)
         out[0, s] = np.nan        # stays NaN when every station's maximum is NaN
         out[1, s] = np.nan
         out[2, s] = np.nan

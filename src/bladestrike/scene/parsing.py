@@ -66,6 +66,7 @@ from ..model.rotating import check_speed_range, rotating_solution
 from ..model.speed_profiles import SpeedProfile, check_profile, parse_profile
 from ..model.stretch import tip_stretch
 from ..outputs import COLUMNS, OUTPUT_COLUMNS, SPAN_SEARCHES, SPEED_COLUMNS, searches
+from ..strikes.options import StrikeOptions
 from .distributions import parse_distribution
 from .exposure import Exposure, parse_exposure
 from .sampling import Flock, parse_flock
@@ -101,25 +102,15 @@ strike_count = validation.strike_count
 seed_value = validation.seed_value
 
 
-@dataclass(frozen=True)
-class Model:
-    """The validated [model] table of a scene: every option of a strike but the strike
-    itself (shared by campaign scenes and the paper's figure scenes)."""
+@dataclass(frozen=True, kw_only=True)
+class Model(StrikeOptions):
+    """The validated [model] table of a scene: the mode count, the bending direction and
+    every strike option (it is the :class:`~bladestrike.strikes.options.StrikeOptions` that
+    the strike APIs take as ``options=``), shared by campaign scenes and the paper's figure
+    scenes."""
 
     modes: int
     direction: str
-    impact: ImpactModel
-    peak_rtol: float
-    linear_limit: float
-    damping: tuple
-    recontact: Recontact = None
-    step_tol: float = validation.DEFAULT_STEP_TOL
-
-    def strike_options(self):
-        """The keyword arguments of :func:`bladestrike.strikes.single.strike` this model sets."""
-        return {"peak_rtol": self.peak_rtol, "linear_limit": self.linear_limit,
-                "impact": self.impact, "damping": self.damping,
-                "recontact": self.recontact if self.recontact is not None else False}
 
 
 def parse_beam(table, base=None):
@@ -200,8 +191,9 @@ def parse_model(table):
                               table.get("max_contacts", Recontact.max_contacts)) \
             if follow else None
         step_tol = validation.step_tol(table.get("step_tol", validation.DEFAULT_STEP_TOL))
-    return Model(modes, direction, impact, peak_rtol, linear_limit, tuple(damping.tolist()),
-                 recontact, step_tol)
+    return Model(modes=modes, direction=direction, impact=impact, peak_rtol=peak_rtol,
+                 linear_limit=linear_limit, damping=tuple(damping.tolist()),
+                 recontact=recontact, step_tol=step_tol)
 
 
 @dataclass(frozen=True)

@@ -15,20 +15,13 @@ from ..kernels.pulse import pulse_strikes
 from ..kernels.restitution import restitution_strikes
 from ..kernels.spanwise import station_peaks
 from ..model.blade import section_check
-from ..model.impact import ImpactModel
 from ..model.modes import mode_table
 from ..outputs import SEARCHES, SPAN_SEARCHES, kernel_columns
-from ..validation import (  # the defaults, defined once there
-    DEFAULT_DAMPING,
-    DEFAULT_IMPACT,
-    DEFAULT_LINEAR_LIMIT,
-    DEFAULT_PARTICLE_VELOCITY,
-    DEFAULT_PEAK_RTOL,
-    DEFAULT_WINDOW,
-)
+from ..validation import DEFAULT_PARTICLE_VELOCITY, DEFAULT_WINDOW
 from . import location_table
 from .checks import checked_column, validate_strikes
 from .free_response import model_array, output_coefficients
+from .options import StrikeOptions
 from .spanwise import station_coefficients
 from .threads import on_threads
 
@@ -62,9 +55,8 @@ _kept = threading.local()
 
 def strike_many(solution, location, mass, restitution,
                 particle_velocity=DEFAULT_PARTICLE_VELOCITY, *, time=0.0,
-                window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-                state=None, modal=False, linear_limit=DEFAULT_LINEAR_LIMIT,
-                impact=DEFAULT_IMPACT, damping=DEFAULT_DAMPING):
+                window=DEFAULT_WINDOW, peak_rtol=None, peaks=PEAKS, state=None, modal=False,
+                linear_limit=None, impact=None, damping=None, options=None):
     """Impact and response of a batch of strikes on one rotating beam.
 
     Parameters
@@ -86,8 +78,8 @@ def strike_many(solution, location, mass, restitution,
         Observation window after impact [s], > 0; when it is searched (maxima asked for, or
         the contact and pulse models' phase) at most the peak search's limit
         (:func:`bladestrike.validation.window`).
-    peak_rtol : float
-        Relative tolerance of the maxima.
+    peak_rtol : float, optional
+        Relative tolerance of the maxima (default 1e-6).
     peaks : sequence of {"tip", "root", "moment", "strain", "stress", "shear"}
         Maxima to compute; the others are left out (NaN, or for the spanwise ones
         absent) and cost nothing. ``"moment"``, ``"strain"``, ``"stress"`` and ``"shear"``
@@ -101,17 +93,22 @@ def strike_many(solution, location, mass, restitution,
     modal : bool
         Also return the modal initial conditions after impact (key ``"modal"``,
         shape (N, 2, n): eta0, etadot0).
-    linear_limit : float
+    linear_limit : float, optional
         Linear-validity limit as a fraction of L, in (0, 1] (default 0.1).
-    impact : ImpactModel or {"restitution", "contact", "pulse"}
+    impact : ImpactModel or {"restitution", "contact", "pulse"}, optional
         Impact model (:class:`bladestrike.model.impact.ImpactModel`; a name means its
         default parameters): the paper's rigid impact with coefficient of restitution e;
         a contact spring and dashpot whose dashpot gives the particle the restitution e
         against a rigid target (e >= 1e-3); or a soft-body force pulse of impulse
-        m (1 + e) v.
-    damping : float or array_like, shape (n,)
+        m (1 + e) v (default: the rigid impact).
+    damping : float or array_like, shape (n,), optional
         Modal damping ratio zeta of every rotating mode, or one per mode, in [0, 0.99]
         (default 0, the paper's undamped beam).
+    options : StrikeOptions, optional
+        The strike options as one object (:class:`bladestrike.strikes.options.StrikeOptions`;
+        a scene's ``model`` is one); each of ``peak_rtol``, ``linear_limit``, ``impact`` and
+        ``damping`` given replaces its value there. Its ``recontact`` and ``step_tol`` do
+        not apply to one batch at one speed.
 
     Notes
     -----
@@ -139,12 +136,13 @@ def strike_many(solution, location, mass, restitution,
         ``max_bending_stress`` [Pa], ``bending_stress_location``,
         ``time_of_max_bending_stress``; ``max_root_shear``, ``time_of_max_root_shear``.
     """
-    impact = ImpactModel.of(impact)
+    options = StrikeOptions.merged(options, peak_rtol=peak_rtol, linear_limit=linear_limit,
+                                   impact=impact, damping=damping)
+    impact, peak_rtol = options.impact, options.peak_rtol
     # A rigid impact without maxima searches nothing over the window.
-    strikes, window, peak_rtol, linear_limit, spec = validate_strikes(
-        solution, location, mass, restitution, particle_velocity, window, peak_rtol, peaks,
-        linear_limit, impact, damping, PEAKS + SPAN_SEARCHES,
-        searched=bool(peaks) or impact.kind != "restitution")
+    strikes, window, spec = validate_strikes(
+        solution, location, mass, restitution, particle_velocity, window, options, peaks,
+        PEAKS + SPAN_SEARCHES, searched=bool(peaks) or impact.kind != "restitution")
     spanwise = [p for p in SPAN_SEARCHES if p in peaks]
     for kind in spanwise:
         section_check(solution.beam, solution.direction, kind)
@@ -178,7 +176,7 @@ def strike_many(solution, location, mass, restitution,
         _strike_batch(solution, impact, spec, np.ascontiguousarray(strikes[:, lo:hi]),
                       state_arr[lo:hi], peak_rtol, window, want, out[:, lo:hi],
                       modal_arr[lo:hi], tabled, buffers)
-    result = result_columns(out, time, peaks, linear_limit * L)
+    result = result_columns(out, time, peaks, options.linear_limit * L)
     for kind in spanwise:
         result.update(_spanwise(solution, kind, modal_arr, result["contact_duration"], spec,
                                 window, peak_rtol, time))
@@ -229,9 +227,9 @@ def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, ou
     rows = out if out.flags.c_contiguous else np.empty(out.shape)
     phase_max = np.empty((0 if impact.kind == "restitution" else m, 2, 2))
     tables = peak_tables(spec, window)
-    rest = location_table.no_table(n)
+    loc_table = location_table.no_table(n)
     if tabled:
-        rest = location_table.location_table(
+        loc_table = location_table.location_table(
             solution, spec, coef, window, rtol, want,
             strikes[layouts.STRIKE_LOCATION] / solution.beam.length, tables, on_threads)
     setup = (model_array(solution), np.ascontiguousarray(solution.vectors),
@@ -240,7 +238,7 @@ def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, ou
     impact_stage = _IMPACT_STAGES[impact.kind]
     impact_args = (impact.stage_array(), spec, coef, window, strikes, p, inverse_mass, ydot,
                    before, after, phase_max, rows)
-    finish = (spec, coef, window, rtol, want, after, phase_max, rows, modal, tables, rest)
+    finish = (spec, coef, window, rtol, want, after, phase_max, rows, modal, tables, loc_table)
 
     def stages(lo, hi):
         # A range's three stages on one thread, one after the other: its work arrays are

@@ -35,22 +35,16 @@ from ..kernels.changing_speed import (
     march,
     profile_strikes,
 )
-from ..model.impact import ImpactModel
 from ..model.modes import mode_shapes, mode_table
 from ..model.quadrature import quadratures
 from ..model.rotating import rotating_solution, stiffness_matrix
 from ..model.speed_profiles import check_profile
 from ..model.stretch import tip_stretch
 from ..outputs import SPEED_COLUMNS, kernel_columns
-from ..validation import (
-    DEFAULT_LINEAR_LIMIT,
-    DEFAULT_PARTICLE_VELOCITY,
-    DEFAULT_PEAK_RTOL,
-    DEFAULT_STEP_TOL,
-    DEFAULT_WINDOW,
-)
+from ..validation import DEFAULT_PARTICLE_VELOCITY, DEFAULT_WINDOW
 from .batch import PEAKS, strike_many
 from .checks import validate_strikes
+from .options import StrikeOptions
 from .threads import on_threads
 
 #: Most step attempts of one integrated segment (a window, or the run to the last strike):
@@ -95,8 +89,8 @@ def system_arrays(beam, n, direction):
 def profile_strike_many(beam, n, profile, location, mass, restitution,
                         particle_velocity=DEFAULT_PARTICLE_VELOCITY, *, time,
                         direction=validation.DEFAULT_DIRECTION, window=DEFAULT_WINDOW,
-                        peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS, step_tol=DEFAULT_STEP_TOL,
-                        linear_limit=DEFAULT_LINEAR_LIMIT, columns=()):
+                        peak_rtol=None, peaks=PEAKS, step_tol=None, linear_limit=None,
+                        columns=(), options=None):
     """Restitution strikes at times ``time`` on a beam whose hub follows ``profile``.
 
     Parameters
@@ -113,16 +107,22 @@ def profile_strike_many(beam, n, profile, location, mass, restitution,
     direction : {"chordwise", "flapwise"}
     window : float
         Observation window after each strike [s].
-    peak_rtol : float
-        Relative tolerance of the maxima on the integrator's solution.
+    peak_rtol : float, optional
+        Relative tolerance of the maxima on the integrator's solution (default 1e-6).
     peaks : sequence of {"tip", "root"}
         Maxima to compute (the others NaN).
-    step_tol : float
-        Relative step tolerance (:mod:`bladestrike.kernels.changing_speed`), in STEP_TOL_RANGE.
-    linear_limit : float
-        Linear-validity limit, a fraction of L.
+    step_tol : float, optional
+        Relative step tolerance (:mod:`bladestrike.kernels.changing_speed`), in
+        STEP_TOL_RANGE (default 1e-5).
+    linear_limit : float, optional
+        Linear-validity limit, a fraction of L (default 0.1).
     columns : sequence of str
         Extra columns among :data:`SPEED_COLUMNS` to return.
+    options : StrikeOptions, optional
+        The strike options as one object (:class:`bladestrike.strikes.options.StrikeOptions`);
+        each of ``peak_rtol``, ``step_tol`` and ``linear_limit`` given replaces its value
+        there. Under a changing speed its impact model must be the rigid impact, without
+        damping or re-contact.
 
     Returns
     -------
@@ -138,23 +138,36 @@ def profile_strike_many(beam, n, profile, location, mass, restitution,
         raise ValueError("time must be finite times >= 0 [s]")
     window = validation.positive("window", window, "s")
     check_profile(beam, n, direction, profile, float(time.max()) + window)
-    step_tol = validation.step_tol(step_tol)
+    options = StrikeOptions.merged(options, peak_rtol=peak_rtol, step_tol=step_tol,
+                                   linear_limit=linear_limit)
+    _profile_options(options)
     for c in columns:
         validation.choice("columns", c, SPEED_COLUMNS)
     if profile.is_constant:
         sol = rotating_solution(beam, n, profile.final, direction)
         result = strike_many(sol, location, mass, restitution, particle_velocity, time=time,
-                             window=window, peak_rtol=peak_rtol, peaks=peaks,
-                             linear_limit=linear_limit)
+                             window=window, peaks=peaks, options=options)
         before = 0.0
     else:
         result, before = integrated_strikes(beam, n, direction, profile, location, mass,
                                             restitution, particle_velocity, time, window,
-                                            peak_rtol, peaks, step_tol, linear_limit)
+                                            options, peaks)
     count = result["impulse"].size
     omega = profile.speed(np.broadcast_to(time, (count,)))[0]
     result.update(speed_columns(beam, columns, omega, np.broadcast_to(before, (count,))))
     return result
+
+
+def _profile_options(options):
+    # The options a strike under a changing speed takes: the rigid impact alone, undamped,
+    # one impact a strike.
+    if options.impact.kind != "restitution":
+        raise ValueError(f"impact must be the rigid impact (restitution) under a changing "
+                         f"speed, got {options.impact.kind!r}")
+    if np.any(np.asarray(options.damping) != 0.0):
+        raise ValueError("damping must be 0 under a changing speed")
+    if options.recontact is not None:
+        raise ValueError("recontact must be off under a changing speed")
 
 
 def speed_columns(beam, names, omega, tip_before):
@@ -180,11 +193,11 @@ def _refuse(code, t_fail, omega_fail, what):
 
 
 def integrated_strikes(beam, n, direction, profile, location, mass, restitution,
-                       particle_velocity, time, window, peak_rtol, peaks, step_tol,
-                       linear_limit):
+                       particle_velocity, time, window, options, peaks):
     """The strikes of :func:`profile_strike_many` through the integrator, whatever the
-    profile (a constant one too: the tests compare that with the constant-speed path). Inputs are
-    validated here except the profile (:func:`check_profile`) and step_tol.
+    profile (a constant one too: the tests compare that with the constant-speed path). Inputs
+    are validated here except the profile (:func:`check_profile`) and ``options`` (a
+    :class:`~bladestrike.strikes.options.StrikeOptions` of the rigid impact).
 
     Returns
     -------
@@ -193,16 +206,16 @@ def integrated_strikes(beam, n, direction, profile, location, mass, restitution,
     """
     speeds = profile.speed_range(float(np.max(time)) + window)
     solution = rotating_solution(beam, n, speeds[1], direction)
-    strikes, window, peak_rtol, linear_limit, _ = validate_strikes(
-        solution, location, mass, restitution, particle_velocity, window, peak_rtol, peaks,
-        linear_limit, ImpactModel(), 0.0, PEAKS)
+    strikes, window, _ = validate_strikes(
+        solution, location, mass, restitution, particle_velocity, window, options, peaks,
+        PEAKS)
     count = strikes.shape[1]
     time = np.ascontiguousarray(np.broadcast_to(time, (count,)), dtype=float)
     system, static = system_arrays(beam, n, direction)
     control = np.empty(CONTROL_SIZE)
-    control[CONTROL_TOL] = step_tol
+    control[CONTROL_TOL] = options.step_tol
     control[CONTROL_FLOOR] = profile.max_rate() * static
-    control[CONTROL_RTOL] = peak_rtol
+    control[CONTROL_RTOL] = options.peak_rtol
     control[CONTROL_MAX_STEPS] = MAX_STEP_ATTEMPTS
     control[CONTROL_WINDOW] = window
     # The profile's own response, once, recorded at every strike time.
@@ -227,5 +240,5 @@ def integrated_strikes(beam, n, direction, profile, location, mass, restitution,
     result = kernel_columns(out, time)
     if "tip" in peaks:
         result["linear_validity_exceeded"] = result["max_tip_deflection"] > \
-            linear_limit * beam.length
+            options.linear_limit * beam.length
     return result, before[:, 0] @ system[2][0]

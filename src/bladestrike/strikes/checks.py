@@ -25,12 +25,16 @@ def checked_column(name, value, count, check):
     return arr
 
 
-def validate_strikes(solution, location, mass, restitution, particle_velocity, window, peak_rtol,
-              peaks, linear_limit, impact, damping, allowed, searched=True):
-    # The checks shared by strike_many and sequence_many (peaks among ``allowed``); the
-    # strikes as a (4, N) array. ``searched``: whether the window is searched (maxima,
-    # re-contacts), and so bounded by the peak search's work limit; otherwise it only has
-    # to be positive.
+def validate_strikes(solution, location, mass, restitution, particle_velocity, window, options,
+                     peaks, allowed, searched=True):
+    """The checks shared by the batch APIs: the strikes as a (4, N) array (the STRIKE_* rows
+    of :mod:`bladestrike.kernels.layouts`), the window [s] and the modal spectrum.
+
+    ``options`` is the call's :class:`~bladestrike.strikes.options.StrikeOptions` (its
+    impact model bounds the mass and the restitution); ``peaks`` must be among
+    ``allowed``; ``searched``: whether the window is searched (maxima, re-contacts), and so
+    bounded by the peak search's work limit; otherwise it only has to be positive.
+    """
     if not isinstance(solution, RotatingSolution):
         raise ValueError(f"solution must be a RotatingSolution, got {type(solution).__name__}")
     sizes = {np.size(v) for v in (location, mass, restitution, particle_velocity)} - {1}
@@ -39,22 +43,21 @@ def validate_strikes(solution, location, mass, restitution, particle_velocity, w
                          f"incompatible sizes {sorted(sizes)}")
     count = sizes.pop() if sizes else 1
     L = solution.beam.length
+    impact = options.impact
+    speed = validation.particle_velocity_bound(solution.beam)
     strikes = np.empty((4, count))
     strikes[0] = checked_column("location", location, count,
-                         lambda nm, v: validation.in_range(nm, v, 0.0, L, "m"))
+                                lambda nm, v: validation.in_range(nm, v, 0.0, L, "m"))
     strikes[1] = checked_column("mass", mass, count, lambda nm, v: validation.mass(
         nm, v, solution.beam, impact.max_mass_ratio))
-    strikes[2] = checked_column("restitution", restitution, count, lambda nm, v:
-    validation.in_range(
-        nm, v, impact.min_restitution, 1.0))
-    speed = validation.particle_velocity_bound(solution.beam)
+    strikes[2] = checked_column("restitution", restitution, count,
+                                lambda nm, v: validation.in_range(nm, v, impact.min_restitution,
+                                                                  1.0))
     strikes[3] = checked_column("particle_velocity", particle_velocity, count,
-                         lambda nm, v: validation.in_range(nm, v, -speed, speed, "m/s"))
+                                lambda nm, v: validation.in_range(nm, v, -speed, speed, "m/s"))
     window = validation.window(window, float(solution.frequencies[-1]), solution.n) \
         if searched else validation.positive("window", window, "s")
-    peak_rtol = validation.peak_rtol(peak_rtol)
-    linear_limit = validation.linear_limit(linear_limit)
-    spec = solution_spectrum(solution, damping)
+    spec = solution_spectrum(solution, options.damping)
     for p in peaks:
         validation.choice("peaks", p, allowed)
-    return strikes, window, peak_rtol, linear_limit, spec
+    return strikes, window, spec

@@ -18,7 +18,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from ..kernels.location_table import fill_rest_nodes, node_columns, used_nodes
+from ..kernels.location_table import fill_table_nodes, node_columns, used_nodes
 from ..model.modes import mode_table
 
 #: Intervals K of a location table over the span: nodes at a / L = j / K.
@@ -92,7 +92,7 @@ def location_table(solution, spec, coef, window, rtol, want, xi, peak_tables, on
             if todo.size:
                 only = np.zeros(2, dtype=bool)
                 only[w] = True
-                on_threads(todo.size, fill_rest_nodes, todo, spec, coef,
+                on_threads(todo.size, fill_table_nodes, todo, spec, coef,
                            np.ascontiguousarray(solution.vectors), mode_table(n), window,
                            rtol * NODE_RTOL, only, beta, peaks, peak_tables)
                 filled[w, todo] = True

@@ -7,29 +7,22 @@ from .. import validation
 from ..kernels import layouts
 from ..kernels.peak import peak_tables
 from ..kernels.sequence import sequence_realizations
-from ..model.impact import ImpactModel, Recontact
+from ..model.impact import Recontact
 from ..model.modes import mode_table
 from ..outputs import STRIKE_COLUMNS, kernel_columns
-from ..validation import (
-    DEFAULT_DAMPING,
-    DEFAULT_IMPACT,
-    DEFAULT_LINEAR_LIMIT,
-    DEFAULT_PARTICLE_VELOCITY,
-    DEFAULT_PEAK_RTOL,
-    DEFAULT_WINDOW,
-)
+from ..validation import DEFAULT_PARTICLE_VELOCITY, DEFAULT_WINDOW
 from .batch import PEAKS, result_columns
 from .checks import checked_column, validate_strikes
 from .free_response import model_array, output_coefficients
+from .options import StrikeOptions
 from .threads import on_threads
 
 
 def sequence_many(solution, starts, arrival, location, mass, restitution,
                   particle_velocity=DEFAULT_PARTICLE_VELOCITY,
-                  *, time=0.0, window=DEFAULT_WINDOW, peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS,
-                  recontact=True, contact_times=0, final_state=False,
-                  linear_limit=DEFAULT_LINEAR_LIMIT, impact=DEFAULT_IMPACT,
-                  damping=DEFAULT_DAMPING):
+                  *, time=0.0, window=DEFAULT_WINDOW, peak_rtol=None, peaks=PEAKS,
+                  recontact=None, contact_times=0, final_state=False, linear_limit=None,
+                  impact=None, damping=None, options=None):
     """Impact sequences of many realizations on one rotating beam (:mod:`.sequence`).
 
     Parameters
@@ -48,15 +41,16 @@ def sequence_many(solution, starts, arrival, location, mass, restitution,
         (default 0: times from the window's start).
     window : float
         The realization's window [s], > 0; the beam is at rest at its start.
-    recontact : bool or Recontact
+    recontact : bool or Recontact, optional
         Follow each particle after its impacts (re-contacts, sticking); False: each
-        strike is one impact, as in the paper.
+        strike is one impact, as in the paper. Default: that of ``options`` when given,
+        else True.
     contact_times : int
         Number of contact times to return per realization (0: none).
     final_state : bool
         Also return the modal state at the window's end (key ``"final_state"``, shape
         (R, 2, n): eta, eta' in the rotating modes).
-    peak_rtol, peaks, linear_limit, impact, damping
+    peak_rtol, peaks, linear_limit, impact, damping, options
         As in :func:`strike_many`; re-contact is not modelled for the pulse model (the
         soft body is consumed by its squash-up).
 
@@ -72,12 +66,15 @@ def sequence_many(solution, starts, arrival, location, mass, restitution,
         ``per_strike``: dict of ``beam_velocity``, ``impulse``, ``particle_velocity``,
         ``contacts`` of every strike (shape (S,)); ``contact_times`` shape (R, C) [s].
     """
-    impact = ImpactModel.of(impact)
-    follow = Recontact.of(recontact)
+    if recontact is None and options is None:
+        recontact = True
+    options = StrikeOptions.merged(options, peak_rtol=peak_rtol, linear_limit=linear_limit,
+                                   impact=impact, damping=damping, recontact=recontact)
+    impact, follow = options.impact, options.recontact
     validation.recontact(follow is not None, impact.kind)
-    strikes, window, peak_rtol, linear_limit, spec = validate_strikes(
-        solution, location, mass, restitution, particle_velocity, window, peak_rtol, peaks,
-        linear_limit, impact, damping, PEAKS)
+    strikes, window, spec = validate_strikes(
+        solution, location, mass, restitution, particle_velocity, window, options, peaks,
+        PEAKS)
     starts = np.asarray(starts)
     if starts.ndim != 1 or starts.size < 1 or not np.issubdtype(starts.dtype, np.integer) \
             or starts[0] != 0 or np.any(np.diff(starts) < 0):
@@ -111,12 +108,12 @@ def sequence_many(solution, starts, arrival, location, mass, restitution,
     final = np.empty((count if final_state else 0, 2, solution.n))
     modes = (np.ascontiguousarray(solution.vectors), mode_table(solution.n), spec,
              output_coefficients(solution))
-    searched = (window, peak_rtol, np.array([p in peaks for p in PEAKS]),
+    searched = (window, options.peak_rtol, np.array([p in peaks for p in PEAKS]),
                 peak_tables(spec, window))
     on_threads(count, sequence_realizations, model_array(solution), impact.array(),
                 Recontact.array(follow), modes, table,
                 np.ascontiguousarray(starts, dtype=np.int64), searched, (out, per, times, final))
-    result = result_columns(out, time, peaks, linear_limit * solution.beam.length)
+    result = result_columns(out, time, peaks, options.linear_limit * solution.beam.length)
     result["per_strike"] = kernel_columns(per, registry=STRIKE_COLUMNS)
     result["contact_times"] = times
     if final_state:

@@ -10,35 +10,27 @@ from ..kernels import layouts
 from ..kernels.contact import contact_damping, phase_series
 from ..kernels.free_response import spectrum
 from ..kernels.pulse import pulse_series, pulse_width
-from ..model.impact import ImpactModel, Recontact
 from ..model.modes import mode_shapes
 from ..outputs import COLUMNS
-from ..validation import (
-    DEFAULT_DAMPING,
-    DEFAULT_IMPACT,
-    DEFAULT_LINEAR_LIMIT,
-    DEFAULT_PARTICLE_VELOCITY,
-    DEFAULT_PEAK_RTOL,
-    DEFAULT_TIME,
-    DEFAULT_WINDOW,
-)
+from ..validation import DEFAULT_PARTICLE_VELOCITY, DEFAULT_TIME, DEFAULT_WINDOW
 from .batch import PEAKS, strike_many
+from .options import StrikeOptions
 from .result import LinearValidityWarning, StrikeResult
 from .sequence import sequence_many
 
 
 def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=DEFAULT_WINDOW,
-           particle_velocity=DEFAULT_PARTICLE_VELOCITY, state=None,
-           peak_rtol=DEFAULT_PEAK_RTOL, peaks=PEAKS, linear_limit=DEFAULT_LINEAR_LIMIT,
-           impact=DEFAULT_IMPACT, damping=DEFAULT_DAMPING,
-           recontact=False):
+           particle_velocity=DEFAULT_PARTICLE_VELOCITY, state=None, peak_rtol=None,
+           peaks=PEAKS, linear_limit=None, impact=None, damping=None, recontact=None,
+           options=None):
     """One strike on a rotating beam: impulse, energy, maxima and the free response.
 
     Parameters are those of :func:`strike_many` for a single strike, plus ``time``,
     the strike time t_I [s] (>= 0), which shifts the times of the maxima to absolute time,
-    and ``recontact`` (False, True or a :class:`~bladestrike.model.impact.Recontact`):
-    follow the particle after the impact, through its re-contacts (:mod:`.sequence`; the
-    beam must then be at rest before the strike: ``state`` None).
+    and ``recontact`` (False, True or a :class:`~bladestrike.model.impact.Recontact`;
+    default: that of ``options``, else False): follow the particle after the impact,
+    through its re-contacts (:mod:`.sequence`; the beam must then be at rest before the
+    strike: ``state`` None).
 
     Returns
     -------
@@ -50,28 +42,27 @@ def strike(solution, location, mass, restitution, *, time=DEFAULT_TIME, window=D
         When the maximum tip deflection exceeds ``linear_limit * L``.
     """
     time = validation.non_negative("time", time, "s")
-    follow = Recontact.of(recontact)
-    if follow is not None:
+    options = StrikeOptions.merged(options, peak_rtol=peak_rtol, linear_limit=linear_limit,
+                                   impact=impact, damping=damping, recontact=recontact)
+    if options.recontact is not None:
         if state is not None:
             raise ValueError("state must be None with recontact (the sequence starts from "
                              "the beam at rest)")
         return _strike_sequence(solution, location, mass, restitution, time, window,
-                                particle_velocity, peak_rtol, peaks, linear_limit, impact,
-                                damping, follow)
+                                particle_velocity, peaks, options)
     if state is not None:
         state = np.asarray(state, dtype=float)[None]
-    zeta = validation.damping(damping, solution.n)
+    zeta = options.damping_ratios(solution.n)
     r = strike_many(solution, location, mass, restitution, particle_velocity, time=time,
-                    window=window, peak_rtol=peak_rtol, peaks=peaks, state=state, modal=True,
-                    linear_limit=linear_limit, impact=impact, damping=zeta)
-    impact = ImpactModel.of(impact)
-    exceeded = _warn_validity(r, solution, linear_limit)
+                    window=window, peaks=peaks, state=state, modal=True, options=options)
+    impact = options.impact
+    exceeded = _warn_validity(r, solution, options.linear_limit)
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
         mass=float(mass), restitution=float(restitution),
         **_scalars(r),
         eta0=r["modal"][0, 0].copy(), etadot0=r["modal"][0, 1].copy(),
-        linear_limit=float(linear_limit), linear_validity_exceeded=exceeded, impact=impact,
+        linear_limit=options.linear_limit, linear_validity_exceeded=exceeded, impact=impact,
         phase=_phase(solution, impact, location, mass, restitution, particle_velocity, state,
                      r["impulse"][0], r["beam_velocity"][0], zeta), damping=zeta)
 
@@ -96,24 +87,22 @@ def _warn_validity(r, solution, linear_limit):
 
 
 def _strike_sequence(solution, location, mass, restitution, time, window, particle_velocity,
-                     peak_rtol, peaks, linear_limit, impact, damping, follow):
+                     peaks, options):
     # strike() with re-contacts: one realization of the sequence kernel.
-    zeta = validation.damping(damping, solution.n)
-    rerun = {"particle_velocity": particle_velocity, "recontact": follow, "impact": impact,
-             "damping": zeta}
+    zeta = options.damping_ratios(solution.n)
+    rerun = {"particle_velocity": particle_velocity, "options": options}
     r = sequence_many(solution, [0, 1], 0.0, location, mass, restitution, time=time,
-                      window=window, peak_rtol=peak_rtol, peaks=peaks,
-                      contact_times=follow.max_contacts,
-                      linear_limit=linear_limit, **rerun)
-    exceeded = _warn_validity(r, solution, linear_limit)
+                      window=window, peaks=peaks, contact_times=options.recontact.max_contacts,
+                      **rerun)
+    exceeded = _warn_validity(r, solution, options.linear_limit)
     times = r["contact_times"][0]
     nan = np.full(solution.n, np.nan)
     return StrikeResult(
         solution=solution, time=time, window=float(window), location=float(location),
         mass=float(mass), restitution=float(restitution),
         **_scalars(r),
-        eta0=nan, etadot0=nan.copy(), linear_limit=float(linear_limit),
-        linear_validity_exceeded=exceeded, impact=ImpactModel.of(impact),
+        eta0=nan, etadot0=nan.copy(), linear_limit=options.linear_limit,
+        linear_validity_exceeded=exceeded, impact=options.impact,
         damping=zeta, contacts=int(r["contacts"][0]),
         contact_times=tuple(float(time + x) for x in times[np.isfinite(times)]),
         recontact_truncated=bool(r["recontact_truncated"][0]), sequence=rerun)
