@@ -17,10 +17,10 @@ from scipy import stats
 
 from bladestrike.campaign import campaign_provenance, read_campaign, run_campaign
 from bladestrike.commands.cli import main
-from bladestrike.risk.figures import campaign_figure, curve_points, plotted_columns
+from bladestrike.risk.figures import campaign_figure
+from bladestrike.risk.scan import TAIL
 from bladestrike.risk.sensitivity import scene_sensitivity
-from bladestrike.risk.statistics import replicate_blocks
-from bladestrike.risk.summary import campaign_summary
+from bladestrike.risk.summary import campaign_summary, load_summary
 from bladestrike.scene.parsing import parse_scene
 from bladestrike.scene.sampling import BLOCK
 
@@ -166,13 +166,19 @@ def test_the_drawn_band_is_the_wilson_interval_and_the_marker_the_summary(campai
     _, dirs, _ = campaigns
     df = read_campaign(dirs["random"])
     s = campaign_summary(dirs["random"], ["max_tip_deflection=0.3"])
-    fig = campaign_figure(df, [("max_tip_deflection", 0.3)])
-    assert len(fig.axes) == 2 * len(plotted_columns(df)) == 4      # a row of two per column
+    scan, parsed, _ = load_summary(dirs["random"], ["max_tip_deflection=0.3"], figure=True)
+    fig = campaign_figure(scan, parsed)
+    assert len(fig.axes) == 4      # a row of two per floating-point column
     ax = fig.axes[3]
     assert ax.get_yscale() == "log"
     x, lo, hi = _band(ax)
     data = df["max_tip_deflection"].to_numpy()
-    assert np.array_equal(x, curve_points(data)[: x.size])
+    # The points run from the lowest values to the last one below the maximum (P > 0),
+    # and among the TAIL largest values they are those values themselves.
+    ordered = np.unique(data)
+    assert x[0] <= np.quantile(data, 0.01) and x[-1] == ordered[-2]
+    assert np.isin(x[x >= ordered[-TAIL]], ordered[-TAIL:]).all()
+    assert np.all(np.diff(x) > 0) and x.size >= 300
     for i in np.linspace(0, x.size - 1, 25).astype(int):
         k = int((data > x[i]).sum())
         ci = stats.binomtest(k, data.size).proportion_ci(method="wilson")
@@ -188,9 +194,11 @@ def test_the_drawn_band_is_the_wilson_interval_and_the_marker_the_summary(campai
 def test_under_sobol_the_band_is_the_t_interval_over_the_scrambles(campaigns):
     _, dirs, _ = campaigns
     df = read_campaign(dirs["sobol"])
-    blocks = replicate_blocks(df["strike_id"])
+    block = df["strike_id"].to_numpy() // BLOCK
+    blocks = [np.flatnonzero(block == b) for b in np.unique(block)
+              if np.count_nonzero(block == b) == BLOCK]
     assert len(blocks) == 3
-    fig = campaign_figure(df, blocks=blocks)
+    fig = campaign_figure(load_summary(dirs["sobol"], figure=True)[0])
     x, lo, hi = _band(fig.axes[1])
     data = df["impulse"].to_numpy()
     for i in np.linspace(0, x.size - 1, 25).astype(int):

@@ -192,9 +192,10 @@ def test_summary_json(campaign, capsys):
     assert main(["summary", str(out), "--json", "--threshold", "max_tip_deflection=0.1",
                  "--threshold", "impulse=0.2"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert set(doc) == {"strikes", "sampler", "interval", "columns", "thresholds", "complete",
-                        "rows"}
+    assert set(doc) == {"strikes", "sampler", "interval", "quantiles", "columns", "thresholds",
+                        "complete", "rows"}
     assert doc["sampler"] == "random" and doc["interval"] == "wilson"
+    assert doc["quantiles"] == "exact"
     assert doc["rows"] == "strikes"
     assert doc["complete"] is True
     assert doc["strikes"] == N and list(doc["columns"]) == OUTPUTS

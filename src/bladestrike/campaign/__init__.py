@@ -14,6 +14,7 @@ evaluations uses parquet and run.
 from .evaluations import read_probability
 from .parquet import (
                       campaign_exposure,
+                      campaign_files,
                       campaign_provenance,
                       campaign_sampler,
                       is_complete,
@@ -26,5 +27,5 @@ from .run import DEFAULT_CHUNK, run_campaign
 
 __all__ = ["run_campaign", "read_campaign", "read_strikes", "compute_rows", "is_complete",
            "is_sequence", "campaign_sampler", "campaign_exposure", "campaign_provenance",
-           "read_probability",
+           "read_probability", "campaign_files",
            "DEFAULT_CHUNK"]

@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from .. import validation
 from .._version import __version__
 from ..outputs import COLUMNS, INPUT_COLUMNS, STRIKE_COLUMNS
 from .rows import _solution, compute_rows
@@ -148,19 +149,107 @@ def _test_pause(index):
             time.sleep(float(seconds or 60))
 
 
-def read_campaign(out):
-    """The rows of a campaign directory (path or URL) as a pandas DataFrame, by strike_id."""
-    import pyarrow as pa
+def campaign_files(out):
+    """The chunk files of a campaign directory, checked from their footers alone.
+
+    Returns
+    -------
+    (list of str, pyarrow.Schema, dict)
+        The chunk files' names in row order, their common schema and the manifest.
+
+    Raises
+    ------
+    ValueError
+        Naming the directory when it is not a campaign or holds no chunk yet, or the file
+        that cannot be read, whose schema or scene differs from the first chunk's, whose
+        row count is not its chunk's, or that is missing from a complete campaign.
+    """
+    import pyarrow.parquet as pq
 
     store = Store(out)
     names = store.names()
     if MANIFEST not in names:
         raise ValueError(f"{out} is not a campaign directory (no {MANIFEST})")
+    manifest = json.loads(store.read_text(MANIFEST))
     files = [n for n in names if n.startswith("part-") and n.endswith(".parquet")]
     if not files:
         raise ValueError(f"{out} holds no chunk files yet")
-    df = pa.concat_tables([store.read_table(f) for f in files]).to_pandas()
-    return df.sort_values("strike_id", ignore_index=True)
+    schema = None
+    for name in files:
+        try:
+            with store.fs.open_input_file(store.path(name)) as f:
+                meta = pq.read_metadata(f)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{out}: {name} is not a readable Parquet file ({exc})") from None
+        index = int(name[len("part-"):-len(".parquet")])
+        expected = chunk_rows(index, manifest["chunk_size"], manifest["strikes"])
+        if meta.num_rows != expected:
+            raise ValueError(f"{out}: {name} holds {meta.num_rows} rows, its chunk "
+                             f"{expected}")
+        file_schema = meta.schema.to_arrow_schema()
+        if schema is None:
+            schema = file_schema
+        elif not file_schema.equals(schema, check_metadata=True):
+            raise ValueError(f"{out}: {name} is not of the campaign of {files[0]} (another "
+                             f"scene, seed or column set)")
+    if store.exists(SUCCESS):
+        chunks = -(-manifest["strikes"] // manifest["chunk_size"])
+        missing = sorted(set(map(chunk_name, range(chunks))) - set(files))
+        if missing:
+            raise ValueError(f"{out}: {missing[0]} is missing from the complete campaign")
+    return files, schema, manifest
+
+
+def read_campaign(out, columns=None, filter=None, engine="pandas"):
+    """The rows of a campaign directory (path or URL).
+
+    Parameters
+    ----------
+    out : str or path
+        The campaign directory.
+    columns : sequence of str, optional
+        The columns to read (default: all).
+    filter : list of tuple, optional
+        Rows to keep, as ``[(column, op, value), ...]`` (all must hold; ``op`` one of
+        ``==, !=, <, <=, >, >=, in, not in``), the form of
+        :func:`pyarrow.parquet.filters_to_expression`.
+    engine : {"pandas", "arrow", "dask"}
+        ``"pandas"``: a DataFrame in memory, by strike_id (for campaigns that fit);
+        ``"arrow"``: a lazy :class:`pyarrow.dataset.Scanner` over the chunk files (nothing
+        is read until it is iterated: ``to_batches()``, ``count_rows()``, ``to_table()``);
+        ``"dask"``: a lazy :mod:`dask.dataframe` with one partition per chunk file.
+
+    Raises
+    ------
+    ValueError
+        For a directory that is not a campaign or whose chunks disagree
+        (:func:`campaign_files`), an unknown column or engine.
+    """
+    import pyarrow.parquet as pq
+
+    validation.choice("engine", engine, ("pandas", "arrow", "dask"))
+    files, schema, _ = campaign_files(out)
+    if columns is not None:
+        for c in columns:
+            validation.choice("columns", c, schema.names)
+        columns = list(columns)
+    expression = None if not filter else pq.filters_to_expression(filter)
+    store = Store(out)
+    paths = [store.path(f) for f in files]
+    if engine == "dask":
+        import dask.dataframe as dd
+
+        return dd.read_parquet(paths if "://" not in store.url else
+                               [f"{store.url.rstrip('/')}/{f}" for f in files],
+                               columns=columns, filters=filter or None)
+    import pyarrow.dataset as ds
+
+    scanner = ds.dataset(paths, schema=schema, format="parquet",
+                         filesystem=store.fs).scanner(columns=columns, filter=expression)
+    if engine == "arrow":
+        return scanner
+    df = scanner.to_table().to_pandas()
+    return df.sort_values("strike_id", ignore_index=True) if "strike_id" in df else df
 
 
 def read_strikes(out):

@@ -201,6 +201,9 @@ def _add_summary(sub):
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--plot", default=None, metavar="FILE.png",
                    help="write histograms and exceedance curves to FILE.png")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="read the campaign's files on a Dask cluster (same numbers): a "
+                        "scheduler address or local[:N]")
     p.set_defaults(func=_cmd_summary)
 
 
@@ -215,6 +218,9 @@ def _add_report(sub):
     p.add_argument("--sensitivity", action="append", default=[], metavar="FILE.json",
                    help="a result of `bladestrike sensitivity --json` to show; may be "
                         "repeated")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="read the campaign's files on a Dask cluster (same numbers): a "
+                        "scheduler address or local[:N]")
     p.set_defaults(func=_cmd_report)
 
 
@@ -483,14 +489,14 @@ def _cmd_run(args):
 def _cmd_summary(args):
     from ..risk.summary import campaign_summary, format_summary
 
-    s = campaign_summary(args.dir, args.threshold, args.plot)
+    s = campaign_summary(args.dir, args.threshold, args.plot, args.scheduler)
     print(json.dumps(s) if args.json else format_summary(s))
 
 
 def _cmd_report(args):
     from ..risk.report import campaign_report
 
-    r = campaign_report(args.dir, args.out, args.threshold, args.sensitivity)
+    r = campaign_report(args.dir, args.out, args.threshold, args.sensitivity, args.scheduler)
     print(f"wrote {r['path']} ({r['bytes'] / 1024:,.0f} KiB, {r['seconds']:.2f} s)")
 
 

@@ -16,7 +16,7 @@ import io
 import numpy as np
 
 from ..outputs import COLUMNS
-from .statistics import exceedance, output_columns
+from .statistics import exceedance
 
 #: Points of an exceedance curve: ranks spread linearly and geometrically towards the
 #: tail, so that the curve is drawn to its last strikes whatever the campaign's size.
@@ -67,59 +67,54 @@ def png_base64(fig, dpi=100):
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def plotted_columns(df):
-    """The output columns :func:`campaign_figure` draws: the floating-point ones."""
-
-    return [c for c in output_columns(df) if df[c].dtype.kind == "f"]
-
-
-def curve_points(x):
-    """Thresholds at which an exceedance curve of the values ``x`` is evaluated: order
-    statistics at ranks spread linearly and, towards the largest, geometrically."""
-    n = x.size
+def curve_ranks(n):
+    """0-based ranks of the points of an exceedance curve of ``n`` values: spread linearly
+    and, towards the largest, geometrically (:data:`CURVE_POINTS` in all)."""
     ranks = np.concatenate([np.linspace(0, n - 1, CURVE_POINTS // 2),
                             n - np.geomspace(1, n, CURVE_POINTS // 2)])
-    return np.unique(np.sort(x)[np.clip(np.round(ranks).astype(np.int64), 0, n - 1)])
+    return np.unique(np.clip(np.round(ranks).astype(np.int64), 0, n - 1))
 
 
-def campaign_figure(df, thresholds=(), blocks=None, title=""):
+def campaign_figure(stats, thresholds=(), title=""):
     """Histogram and exceedance curve with its band of every plotted column, in a grid.
 
     Parameters
     ----------
-    df : pandas.DataFrame
-        A campaign's rows (:func:`bladestrike.campaign.read_campaign`).
+    stats : bladestrike.risk.scan.Statistics
+        A campaign's scan with the figures' data (:func:`bladestrike.risk.summary.load_summary`
+        with ``figure=True``): per floating-point column its histogram over [min, max] and
+        the counts k = #{X > v} at the curve's points (module docstring of
+        :mod:`bladestrike.risk.scan`).
     thresholds : sequence of (str, float)
         (column, value) pairs, in the column's unit: marked on its panels, with the
         summary's probability and interval.
-    blocks : list of ndarray, optional
-        The complete blocks of a quasi-random campaign (bands from them), else None.
     title : str
         The figure's title.
 
     Returns
     -------
     matplotlib.figure.Figure
-        One row of two panels per column of :func:`plotted_columns`.
+        One row of two panels per plotted column (``stats.spec.plotted``).
     """
 
     plt = pyplot()
-    cols = plotted_columns(df)
+    cols = [c for c in stats.spec.plotted if "figure_hist" in stats.columns[c]]
     if not cols:
         raise ValueError("campaign: no floating-point output column to plot")
     fig, axes = plt.subplots(len(cols), 2, figsize=(11.0, 3.1 * len(cols) + 0.5),
                              squeeze=False)
-    kind = "Wilson" if blocks is None else "randomised-QMC t"
+    kind = "Wilson" if stats.complete is None else "randomised-QMC t"
     for row, c in zip(axes, cols):
-        x = df[c].to_numpy(dtype=float)
+        st = stats.columns[c]
         label = f"{c} [{COLUMNS[c].unit}]"
         hist, curve = row
-        hist.hist(x, bins=BINS, color="C0")
+        edges = st["figure_edges"]
+        hist.hist(edges[:-1], bins=edges, weights=st["figure_hist"], color="C0")
         hist.set_yscale("log")              # the tail's few strikes stay visible
         hist.set_xlabel(label)
         hist.set_ylabel("strikes per bin")
-        v = curve_points(x)
-        e = exceedance(x, v, blocks)
+        v = st["curve_v"]
+        e = exceedance(st["curve_k"], stats.rows, st.get("curve_block_k"))
         shown = e["probability"] > 0
         curve.fill_between(v[shown], np.maximum(e["ci95_low"][shown], 1e-300),
                            e["ci95_high"][shown], color="C1", alpha=0.3, lw=0,
@@ -131,10 +126,9 @@ def campaign_figure(df, thresholds=(), blocks=None, title=""):
             curve.set_xscale("log")
         curve.set_xlabel(label)
         curve.set_ylabel("P(X > x)")
-        for name, value in thresholds:
-            if name != c:
-                continue
-            t = exceedance(x, [value], blocks)
+        for j, value in enumerate(value for name, value in thresholds if name == c):
+            t = exceedance(st["exceed"][j:j + 1], stats.rows,
+                           None if "block_exceed" not in st else st["block_exceed"][j:j + 1].T)
             p = float(t["probability"][0])
             for ax in row:
                 ax.axvline(value, color="k", ls="--", lw=0.8)

@@ -82,7 +82,7 @@ def _check_paths(directory, out):
     return out
 
 
-def campaign_report(directory, out, thresholds=(), sensitivity=()):
+def campaign_report(directory, out, thresholds=(), sensitivity=(), scheduler=None):
     """Write the report of a campaign directory as one self-contained HTML file.
 
     Parameters
@@ -95,6 +95,9 @@ def campaign_report(directory, out, thresholds=(), sensitivity=()):
         ``COLUMN=VALUE`` exceedances for the table and the figure, as ``summary``'s.
     sensitivity : sequence of path
         Files holding sensitivity results (``bladestrike sensitivity --json``).
+    scheduler : str, optional
+        A Dask scheduler address whose workers read the campaign
+        (:mod:`bladestrike.risk.cluster`); the same page.
 
     Returns
     -------
@@ -103,13 +106,16 @@ def campaign_report(directory, out, thresholds=(), sensitivity=()):
     """
     from ..atomic import atomic_path
     from ..campaign import campaign_provenance
+    from .cluster import mapper_for
     from .summary import load_summary
 
     t0 = time.perf_counter()
     out = _check_paths(directory, out)
     results = [load_sensitivity(p) for p in sensitivity]
-    df, parsed, summary = load_summary(directory, thresholds)
-    page = render(directory, summary, campaign_provenance(directory), df, parsed, results)
+    with mapper_for(scheduler) as mapper:
+        stats, parsed, summary = load_summary(directory, thresholds, figure=True,
+                                              mapper=mapper)
+    page = render(directory, summary, campaign_provenance(directory), stats, parsed, results)
     with atomic_path(out) as tmp:
         tmp.write_text(page, encoding="utf-8")
     return {"path": str(out), "bytes": len(page.encode()),
@@ -220,13 +226,12 @@ def _sensitivity_section(i, r):
             f'src="data:image/png;base64,{png_base64(sensitivity_figure(r))}">']
 
 
-def render(directory, s, prov, df, thresholds, sensitivity=()):
-    """The report page (HTML text) of a campaign: its summary ``s``
-    (:func:`bladestrike.risk.summary.load_summary`), provenance
-    (:func:`bladestrike.campaign.campaign_provenance`), rows ``df``, parsed
-    ``thresholds`` and sensitivity results."""
-    from .figures import campaign_figure, plotted_columns, png_base64
-    from .statistics import sampler_blocks
+def render(directory, s, prov, stats, thresholds, sensitivity=()):
+    """The report page (HTML text) of a campaign: its summary ``s`` and scan ``stats``
+    with the figures' data (:func:`bladestrike.risk.summary.load_summary`), provenance
+    (:func:`bladestrike.campaign.campaign_provenance`), parsed ``thresholds`` and
+    sensitivity results."""
+    from .figures import campaign_figure, png_base64
 
     title = f"bladestrike campaign report: {directory}"
     parts = [f"<h1>{html.escape(title)}</h1>",
@@ -240,8 +245,8 @@ def render(directory, s, prov, df, thresholds, sensitivity=()):
               f"<pre>{html.escape(prov['metadata'].get('scene', '(no chunk written yet)'))}"
               f"</pre>"]
     parts += _summary_tables(s)
-    if plotted_columns(df):
-        fig = campaign_figure(df, thresholds, sampler_blocks(df, s["sampler"]))
+    if any("figure_hist" in stats.columns[c] for c in stats.spec.plotted):
+        fig = campaign_figure(stats, thresholds)
         parts += ["<h2>Histograms and exceedance curves</h2>",
                   '<p class="note">P(X &gt; x) on a logarithmic axis (x too where the column '
                   'is positive and spans more than three decades), with the 95 % band of the '

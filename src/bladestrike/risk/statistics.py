@@ -69,72 +69,56 @@ def rqmc_interval(estimates, confidence_level=0.95):
     return mean, se, (mean - half, mean + half)
 
 
-def exceedance(x, values, blocks=None):
-    """P(X > v) for each v of ``values``, with its standard error and 95 % interval.
+def exceedance(k, n, block_k=None):
+    """P(X > v) from the counts k = #{X > v} of each threshold v, with its standard error
+    and 95 % interval.
 
     One function for the summary's thresholds, its boolean columns and the bands of the
-    exceedance curves (:func:`bladestrike.risk.figures.campaign_figure`).
+    exceedance curves (:func:`bladestrike.risk.figures.campaign_figure`); the counts come
+    from :func:`bladestrike.risk.scan.scan`.
 
     Parameters
     ----------
-    x : ndarray, shape (N,)
-        A column's values (of any unit).
-    values : array_like, shape (M,)
-        Thresholds, in the unit of ``x``.
-    blocks : list of ndarray, optional
-        Row selections of the complete blocks of a quasi-random campaign
-        (:func:`replicate_blocks`); None for independent rows.
+    k : array_like of int, shape (M,)
+        Rows above each threshold, of ``n`` rows.
+    n : int
+        Rows counted.
+    block_k : ndarray, shape (R, M), optional
+        The counts in each complete block of BLOCK rows of a quasi-random campaign (the R
+        independent scrambles); None for independent rows.
 
     Returns
     -------
     dict of ndarray, shape (M,)
-        ``exceedances`` (k = #{X > v}), ``probability``, ``std_error``, ``ci95_low``,
-        ``ci95_high``: binomial k / N with Wilson intervals for independent rows; the
-        mean of the blocks' estimates with the Student t interval over them (clipped to
-        [0, 1]) under a quasi-random sampler (module docstring).
+        ``exceedances`` (k), ``probability``, ``std_error``, ``ci95_low``, ``ci95_high``:
+        binomial k / n with Wilson intervals for independent rows; the mean of the blocks'
+        estimates k_b / BLOCK with the Student t interval over them (clipped to [0, 1])
+        under a quasi-random sampler (module docstring).
     """
-    x = np.asarray(x, dtype=float)
-    values = np.atleast_1d(np.asarray(values, dtype=float))
-    n = x.size
-    k = n - np.searchsorted(np.sort(x), values, side="right")
-    if blocks is None:
+    k = np.asarray(k, dtype=np.int64)
+    if block_k is None:
         if n == 0:
-            nan = np.full(values.shape, math.nan)
+            nan = np.full(k.shape, math.nan)
             return {"exceedances": k, "probability": nan, "std_error": nan, "ci95_low": nan,
                     "ci95_high": nan}
         p = k / n
         lo, hi = wilson_bounds(k, n)
         return {"exceedances": k, "probability": p, "std_error": np.sqrt(p * (1 - p) / n),
                 "ci95_low": lo, "ci95_high": hi}
-    # Each block's estimate #{X_b > v} / B: what (x[b] > v).mean() gives, for every v at once.
-    est = np.array([(b.size - np.searchsorted(np.sort(x[b]), values, side="right")) / b.size
-                    for b in blocks]).reshape(len(blocks), values.size)
-    out = [rqmc_interval(est[:, j]) for j in range(values.size)]
+    est = np.asarray(block_k, dtype=float).reshape(-1, k.size) / BLOCK
+    out = [rqmc_interval(est[:, j]) for j in range(k.size)]
     return {"exceedances": k, "probability": np.array([o[0] for o in out]),
             "std_error": np.array([o[1] for o in out]),
             "ci95_low": np.array([max(o[2][0], 0.0) for o in out]),
             "ci95_high": np.array([min(o[2][1], 1.0) for o in out])}
 
 
-def proportion(x, value, blocks):
-    """(k, p, std_error, ci95_low, ci95_high) of X > value, as Python numbers."""
-    e = exceedance(x, [value], blocks)
+def proportion(k, n, block_k=None):
+    """(k, p, std_error, ci95_low, ci95_high) of one count k of n rows, as Python numbers
+    (:func:`exceedance`)."""
+    e = exceedance([k], n, None if block_k is None else np.reshape(block_k, (-1, 1)))
     return (int(e["exceedances"][0]), *(float(e[key][0]) for key in
                                         ("probability", "std_error", "ci95_low", "ci95_high")))
-
-
-def replicate_blocks(strike_id):
-    """Row selections of the complete blocks of BLOCK rows (the independent scrambles of
-    a quasi-random campaign), from the rows' ``strike_id``."""
-    block = np.asarray(strike_id) // BLOCK
-    ids, counts = np.unique(block, return_counts=True)
-    return [np.flatnonzero(block == b) for b, c in zip(ids, counts) if c == BLOCK]
-
-
-def sampler_blocks(df, sampler):
-    """The complete blocks of the rows ``df`` under a quasi-random ``sampler`` (the
-    replicates its intervals come from), or None for ``"random"``."""
-    return None if sampler == "random" else replicate_blocks(df["strike_id"])
 
 
 def parse_condition(text, sep, columns, what):
@@ -160,5 +144,7 @@ def parse_threshold(text, columns):
     return parse_condition(text, "=", columns, "--threshold")
 
 
-def output_columns(df):
-    return [c for c in df.columns if c not in INPUT_COLUMNS]
+def output_columns(names):
+    """The output columns among the column ``names`` (a DataFrame or a mapping gives its
+    column names), in their order: the campaign's inputs left out."""
+    return [c for c in names if c not in INPUT_COLUMNS]

@@ -1,59 +1,108 @@
-"""Statistics of a campaign: moments, quantiles and exceedance probabilities (pandas),
-from the estimators of :mod:`bladestrike.risk.statistics`."""
+"""Statistics of a campaign: moments, quantiles and exceedance probabilities, read in
+bounded memory (:mod:`bladestrike.risk.scan`), from the estimators of
+:mod:`bladestrike.risk.statistics`."""
 
 import math
 
 import numpy as np
 
-from ..campaign import campaign_exposure, campaign_sampler, is_complete, is_sequence, read_campaign
+from ..campaign import (
+    campaign_exposure,
+    campaign_files,
+    campaign_sampler,
+    is_complete,
+    is_sequence,
+)
 from ..outputs import COLUMNS
 from ..scene.sampling import BLOCK
-from .statistics import output_columns, parse_threshold, proportion, sampler_blocks
+from .scan import FileSource, FrameSource, ScanSpec, block_count, scan
+from .statistics import output_columns, parse_threshold, proportion
 
 QUANTILES = (0.01, 0.05, 0.50, 0.95, 0.99, 0.999)
 
 
+def summary_spec(dtypes, thresholds=(), sampler="random", strikes=0, figure=False):
+    """The :class:`~bladestrike.risk.scan.ScanSpec` of a summary: every output column of
+    ``dtypes`` (name -> numpy dtype), the (column, value) ``thresholds``, the blocks of a
+    quasi-random ``sampler`` over ``strikes`` rows, and with ``figure`` the figures' data."""
+    from .figures import BINS, curve_ranks
+
+    kinds = {c: "b" if np.dtype(dtypes[c]) == bool else "f" for c in output_columns(dtypes)}
+    values = {c: (0.5,) if k == "b" else () for c, k in kinds.items()}
+    for name, value in thresholds:
+        values[name] = (*values[name], value)
+    return ScanSpec(kinds=kinds, thresholds=values,
+                    blocks=None if sampler == "random" else block_count(strikes),
+                    quantiles=QUANTILES, curve_ranks=curve_ranks if figure else None,
+                    plotted=tuple(c for c in kinds if np.dtype(dtypes[c]).kind == "f"),
+                    bins=BINS)
+
+
 def summarize(df, thresholds=(), sampler="random", exposure=None):
-    """Statistics of every output column and the exceedance of each threshold.
+    """Statistics of every output column of the rows ``df`` (a pandas DataFrame) and the
+    exceedance of each threshold: :func:`summary_of` their scan."""
+    spec = summary_spec(dict(df.dtypes), thresholds, sampler,
+                        int(df["strike_id"].max()) + 1 if len(df) else 0)
+    return summary_of(scan(FrameSource(df), spec), thresholds, sampler, exposure)
+
+
+def summary_of(stats, thresholds=(), sampler="random", exposure=None):
+    """The summary of a scan (:func:`bladestrike.risk.scan.scan` of :func:`summary_spec`).
 
     ``sampler`` is the campaign's (:data:`bladestrike.validation.SAMPLERS`): for a
     quasi-random one the probabilities, standard errors and intervals come from the
-    complete blocks (module docstring), and the result says how many (``"replicates"``).
-    With an ``exposure`` (:class:`bladestrike.scene.exposure.Exposure`) each threshold also gets
-    its exceedance frequency per hour and, with hours, the probability of at least one
-    exceedance over them, with intervals (:meth:`Exposure.rates`).
+    complete blocks (:mod:`bladestrike.risk.statistics`), and the result says how many
+    (``"replicates"``). With an ``exposure`` (:class:`bladestrike.scene.exposure.Exposure`)
+    each threshold also gets its exceedance frequency per hour and, with hours, the
+    probability of at least one exceedance over them, with intervals
+    (:meth:`Exposure.rates`).
 
     Returns
     -------
     dict
-        ``{"strikes": N, "sampler": ..., "interval": "wilson" or "rqmc-t", "columns": {name:
-        {unit, count, mean, std, q1, q5, q50, q95, q99, q99.9}}, "thresholds": [{column,
-        value, exceedances, probability, std_error, ci95_low, ci95_high}]}``. A boolean
-        column (``linear_validity_exceeded``) has ``{unit, count, true, fraction, ci95_low,
-        ci95_high}`` instead.
+        ``{"strikes": N, "sampler": ..., "interval": "wilson" or "rqmc-t", "quantiles":
+        "exact", "columns": {name: {unit, count, mean, std, q1, q5, q50, q95, q99,
+        q99.9}}, "thresholds": [{column, value, exceedances, probability, std_error,
+        ci95_low, ci95_high}]}``. A boolean column (``linear_validity_exceeded``) has
+        ``{unit, count, true, fraction, ci95_low, ci95_high}`` instead. Counts,
+        exceedances and intervals are exact; means and standard deviations merge the
+        batches' (Chan et al.; :mod:`bladestrike.risk.scan`), within a few N eps of a
+        two-pass evaluation; quantiles are exact order statistics interpolated as
+        :func:`numpy.quantile` does.
     """
-    blocks = sampler_blocks(df, sampler)
-    stats = {}
-    for c in output_columns(df):
-        if df[c].dtype == bool:
-            k, p, _, lo, hi = proportion(df[c].to_numpy(), 0.5, blocks)
-            stats[c] = {"unit": COLUMNS[c].unit, "count": len(df), "true": k, "fraction": p,
-                        "ci95_low": lo, "ci95_high": hi}
+    blocks = stats.complete
+    used = dict.fromkeys(stats.columns, 0)
+    stats_out = {}
+    for c, st in stats.columns.items():
+        block_k = st.get("block_exceed")
+        if stats.spec.kinds[c] == "b":
+            k, p, _, lo, hi = proportion(st["exceed"][0], st["count"],
+                                         None if block_k is None else block_k[0])
+            used[c] = 1
+            stats_out[c] = {"unit": COLUMNS[c].unit, "count": stats.rows, "true": k,
+                            "fraction": p, "ci95_low": lo, "ci95_high": hi}
             continue
-        x = df[c].to_numpy(dtype=float)
-        q = np.quantile(x, QUANTILES) if x.size else [math.nan] * len(QUANTILES)
-        stats[c] = {"unit": COLUMNS[c].unit, "count": int(x.size), "mean": float(np.mean(x)),
-                    "std": float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
-                    **{f"q{100 * p:g}": float(v) for p, v in zip(QUANTILES, q)}}
+        n = st["count"] + st["nan"]
+        nan = bool(st["nan"])
+        stats_out[c] = {"unit": COLUMNS[c].unit, "count": int(n),
+                        "mean": math.nan if nan else float(st["mean"]),
+                        "std": math.nan if nan or n < 2 else float(st["std"]),
+                        **{f"q{100 * p:g}": float(v) for p, v in zip(QUANTILES,
+                                                                     st["quantiles"])}}
     out = []
     for name, value in thresholds:
-        k, p, se, lo, hi = proportion(df[name].to_numpy(), value, blocks)
+        st = stats.columns[name]
+        j = used[name]
+        used[name] += 1
+        block_k = st.get("block_exceed")
+        k, p, se, lo, hi = proportion(st["exceed"][j], stats.rows,
+                                      None if block_k is None else block_k[j])
         out.append({"column": name, "value": value, "exceedances": k, "probability": p,
                     "std_error": se, "ci95_low": lo, "ci95_high": hi,
                     **({} if exposure is None else exposure.rates(p, lo, hi))})
-    s = {"strikes": len(df), "sampler": sampler,
-         "interval": "wilson" if blocks is None else "rqmc-t", "columns": stats,
-         "thresholds": out}
+    s = {"strikes": stats.rows, "sampler": sampler,
+         "interval": "wilson" if blocks is None else "rqmc-t", "quantiles": "exact",
+         "columns": stats_out, "thresholds": out}
     if blocks is not None:
         s["replicates"] = len(blocks)
     if exposure is not None:
@@ -102,36 +151,49 @@ def format_summary(s):
     return "\n".join(lines)
 
 
-def plot_summary(df, path, thresholds=(), sampler="random"):
+def plot_summary(stats, path, thresholds=()):
     """Histogram and exceedance curve P(X > x) with its 95 % band of every output column,
     as a grid of panels (:func:`bladestrike.risk.figures.campaign_figure`), into a PNG."""
     from .figures import campaign_figure, save_png
 
-    save_png(campaign_figure(df, thresholds, sampler_blocks(df, sampler),
-                             f"campaign summary: {len(df):,} rows, sampler {sampler}"), path)
+    sampler = "random" if stats.complete is None else "quasi-random"
+    save_png(campaign_figure(stats, thresholds,
+                             f"campaign summary: {stats.rows:,} rows, sampler {sampler}"), path)
 
 
-def load_summary(out, thresholds=()):
-    """The rows of a campaign directory, its parsed thresholds and its summary
-    (:func:`campaign_summary`)."""
-    df = read_campaign(out)
-    parsed = [parse_threshold(t, output_columns(df)) for t in thresholds]
-    s = summarize(df, parsed, campaign_sampler(out), campaign_exposure(out))
+def load_summary(out, thresholds=(), figure=False, mapper=map):
+    """The scan of a campaign directory (:func:`bladestrike.risk.scan.scan`; with
+    ``figure`` the figures' data too), its parsed thresholds and its summary
+    (:func:`campaign_summary`). ``mapper``: see :func:`bladestrike.risk.scan.scan`."""
+    names, schema, manifest = campaign_files(out)
+    dtypes = {f.name: f.type.to_pandas_dtype() for f in schema}
+    parsed = [parse_threshold(t, output_columns(dtypes)) for t in thresholds]
+    sampler = campaign_sampler(out)
+    spec = summary_spec(dtypes, parsed, sampler, manifest["strikes"], figure)
+    source = FileSource(out, names, groups=getattr(mapper, "groups", 1))
+    stats = scan(source, spec, mapper)
+    s = summary_of(stats, parsed, sampler, campaign_exposure(out))
     s["complete"] = is_complete(out)
     s["rows"] = "realizations" if is_sequence(out) else "strikes"
-    return df, parsed, s
+    return stats, parsed, s
 
 
-def campaign_summary(out, thresholds=(), plot=None):
-    """Read a campaign directory and summarise it (see :func:`summarize`).
+def campaign_summary(out, thresholds=(), plot=None, scheduler=None):
+    """Read a campaign directory and summarise it (see :func:`summary_of`), in memory
+    bounded whatever its size (:mod:`bladestrike.risk.scan`).
 
     The result also says whether the campaign is complete (``"complete"``); an
     interrupted one is summarised from the rows it has, and says so. ``"rows"`` is
     ``"strikes"``, or ``"realizations"`` for a sequence campaign (re-contact or flock),
     whose ``"strikes"`` count is then its number of rows. ``plot``: a PNG path for
-    :func:`plot_summary`.
+    :func:`plot_summary`. ``scheduler``: a Dask scheduler address, whose workers read the
+    files (:mod:`bladestrike.risk.cluster`; the same numbers).
     """
-    df, parsed, s = load_summary(out, thresholds)
+    from .cluster import mapper_for
+
+    with mapper_for(scheduler) as mapper:
+        stats, parsed, s = load_summary(out, thresholds, figure=plot is not None,
+                                        mapper=mapper)
     if plot is not None:
-        plot_summary(df, plot, parsed, s["sampler"])
+        plot_summary(stats, plot, parsed)
     return s
