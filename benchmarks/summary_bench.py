@@ -6,7 +6,8 @@ For each size N (strikes of campaigns/bench.toml), in new processes as a user ru
 %M) of
 
 * ``bladestrike run campaigns/bench.toml --strikes N --quiet``;
-* pyarrow reading the campaign's columns once, file by file (the baseline; nothing kept);
+* pyarrow reading every column of the campaign once, file by file (the baseline; nothing
+  kept), the faster of two reads (the page cache then as warm as for the others);
 * ``bladestrike summary DIR --json --threshold max_tip_deflection=0.3``;
 * ``bladestrike report DIR --out page.html --threshold max_tip_deflection=0.3``;
 
@@ -73,7 +74,9 @@ def main(argv=None):
                             "--quiet"])
         else:
             run = (float("nan"), float("nan"))
-        read = measured([sys.executable, "-c", BASELINE, str(out)])
+        # The baseline twice, the second counted: the files then sit in the page cache as
+        # they do for the summary and report read after it.
+        read = min(measured([sys.executable, "-c", BASELINE, str(out)]) for _ in range(2))
         summary = measured([*cli, "summary", str(out), "--json", "--threshold", THRESHOLD])
         report = measured([*cli, "report", str(out), "--out", str(root / "page.html"),
                            "--threshold", THRESHOLD])

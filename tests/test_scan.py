@@ -15,6 +15,8 @@ from bladestrike.campaign import read_campaign, run_campaign
 from bladestrike.campaign.parquet import campaign_files
 from bladestrike.commands.cli import main
 from bladestrike.kernels.column_sums import (
+    CLASSIFY,
+    GATHER,
     OUT_COUNT,
     OUT_HIGH,
     OUT_LOW,
@@ -22,6 +24,7 @@ from bladestrike.kernels.column_sums import (
     OUT_MEAN,
     OUT_NAN,
     OUT_SIZE,
+    bin_and_gather,
     column_sums,
 )
 from bladestrike.risk import scan as scan_module
@@ -92,6 +95,41 @@ def test_column_sums_kernel_against_exact_sums():
     assert exceed.tolist() == [int((f > t).sum()) for t in v]
     assert np.array_equal(hist, np.bincount((sortable_keys(f) >> np.uint64(44)).astype(
         np.int64), minlength=1 << 20))
+
+
+@pytest.mark.parametrize("case", ["random", "on the edges", "constant"])
+def test_bin_and_gather_kernel_against_numpy(case):
+    rng = np.random.default_rng(2)
+    x = {"random": rng.lognormal(size=20_000),
+         "on the edges": np.concatenate([np.linspace(-3.0, 2.0, 61), rng.uniform(-3, 2, 999)]),
+         "constant": np.full(500, 0.7)}[case]
+    x = np.concatenate([x, [np.nan]])
+    finite = x[~np.isnan(x)]
+    edges = np.histogram_bin_edges(finite, bins=60)
+    todo = np.zeros(1 << 20, dtype=np.uint8)
+    keys = sortable_keys(finite) >> np.uint64(44)
+    todo[keys[::7]] |= GATHER
+    todo[keys] |= CLASSIFY                        # every value classified: all of numpy's
+    gathered = np.empty(x.size)
+    hist = np.zeros(60, dtype=np.int64)
+    m = bin_and_gather(x, x.view(np.uint64), 44, todo, gathered, hist, edges)
+    assert np.array_equal(hist, np.histogram(finite, bins=60)[0])
+    assert np.array_equal(gathered[:m], finite[(todo[keys] & GATHER) > 0])
+
+
+@pytest.mark.parametrize("case", ["lognormal", "on the edges", "crowded", "negative"])
+def test_the_figure_histogram_is_numpys(case):
+    # Key bins inside a figure bin counted from the first pass, those across an edge value
+    # by value: together numpy.histogram's counts.
+    rng = np.random.default_rng(4)
+    x = {"lognormal": rng.lognormal(size=50_000),
+         "on the edges": np.concatenate([np.linspace(0.0, 6.0, 61), rng.uniform(0, 6, 5000)]),
+         "crowded": 1.0 + rng.integers(0, 300, size=20_000) * 1e-6,
+         "negative": -rng.lognormal(size=20_000, sigma=3.0)}[case]
+    ranks = lambda n: np.arange(0, n, 101)  # noqa: E731
+    st = scan(FrameSource(_frame(x)), ScanSpec(kinds={"a": "f"}, thresholds={},
+                                                curve_ranks=ranks, plotted=("a",))).columns["a"]
+    assert np.array_equal(st["figure_hist"], np.histogram(x, bins=60)[0])
 
 
 def test_sortable_keys_order_the_floats_and_invert():

@@ -93,3 +93,71 @@ def column_sums(x, bits, shift, key_shift, thresholds, exceed, hist, out):
     out[OUT_HIGH] = high
     out[OUT_MEAN] = mean
     out[OUT_M2] = total + carry
+
+
+#: Flags of a key bin in a later pass's table (:func:`bin_and_gather`).
+GATHER, CLASSIFY = 1, 2
+
+
+@kernel
+def bin_and_gather(x, bits, key_shift, todo, gathered, hist, edges):
+    """One batch of a column into a later pass of :mod:`bladestrike.risk.scan`, in one sweep.
+
+    Each value x (NaN skipped) whose key bin ``todo`` flags GATHER is copied to
+    ``gathered``; one whose key bin it flags CLASSIFY is counted in the equal bins of
+    ``edges`` that hold it, as ``numpy.histogram`` assigns it (its index from
+    (x - first) / (last - first) times the bin count, moved one bin down or up where that
+    lands across an edge, the last bin closed). (The key bins inside one figure bin are
+    counted from the first pass's histogram: only those across an edge are classified
+    value by value.)
+
+    Parameters
+    ----------
+    x, bits : float64 array (N,), uint64 array (N,)
+        The values and their bits.
+    key_shift : int
+        Key bits below the bins of ``todo``.
+    todo : uint8 array (2^KEY_BITS,) or (0,)
+        GATHER and CLASSIFY flags of each key bin (an empty array: nothing to do).
+    gathered : float64 array (N,)
+        Receives the gathered values, in order.
+    hist : int64 array (B,)
+        Counts of the B bins of ``edges`` (B + 1 edges), added to.
+    edges : float64 array (B + 1,)
+        Equal bins' edges (``numpy.histogram_bin_edges`` over the column's [min, max]).
+
+    Returns
+    -------
+    int
+        The number of values gathered.
+    """
+    if todo.shape[0] == 0:
+        return 0
+    bins = hist.shape[0]
+    first = edges[0]
+    last = edges[edges.shape[0] - 1]
+    width = last - first
+    key_shift = np.uint64(key_shift)
+    m = 0
+    for i in range(x.shape[0]):
+        v = x[i]
+        if v != v:
+            continue
+        b = bits[i]
+        key = (~b) if b & _SIGN else (b | _SIGN)
+        flags = todo[key >> key_shift]
+        if flags == 0:
+            continue
+        if flags & GATHER:
+            gathered[m] = v
+            m += 1
+        if flags & CLASSIFY and first <= v <= last:
+            j = int(((v - first) / width) * bins)
+            if j == bins:
+                j -= 1
+            if v < edges[j]:
+                j -= 1
+            elif j != bins - 1 and v >= edges[j + 1]:
+                j += 1
+            hist[j] += 1
+    return m

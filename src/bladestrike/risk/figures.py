@@ -143,7 +143,12 @@ def campaign_figure(stats, thresholds=(), title=""):
         curve.grid(alpha=0.15, which="minor", axis="y")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - bool(title) * TITLE_HEIGHT / fig.get_figheight()))
+    # Fixed margins in inches, not tight_layout: measuring every tick label's box took 4 s
+    # of a ten-panel figure (a report's fixed cost), and these panels' labels are alike.
+    height = fig.get_figheight()
+    fig.subplots_adjust(left=0.8 / 11.0, right=1.0 - 0.25 / 11.0, wspace=0.25,
+                        bottom=0.6 / height, hspace=0.9 / 3.1,
+                        top=1.0 - (0.3 + bool(title) * TITLE_HEIGHT) / height)
     return fig
 
 

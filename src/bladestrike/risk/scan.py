@@ -51,6 +51,8 @@ import math
 import numpy as np
 
 from ..kernels.column_sums import (
+    CLASSIFY,
+    GATHER,
     OUT_COUNT,
     OUT_HIGH,
     OUT_LOW,
@@ -58,6 +60,7 @@ from ..kernels.column_sums import (
     OUT_MEAN,
     OUT_NAN,
     OUT_SIZE,
+    bin_and_gather,
     column_sums,
 )
 from ..scene.sampling import BLOCK
@@ -74,6 +77,8 @@ GATHER_BIN = 1 << 19
 _SHIFTS = (44, 24, 4, 0)
 _WIDTHS = (20, 20, 20, 4)
 _SIGN = np.uint64(1 << 63)
+#: The edges handed to the pass kernel when no figure histogram is asked for.
+_NO_EDGES = np.zeros(2)
 
 
 def sortable_keys(x):
@@ -212,7 +217,7 @@ class _First:
 
     def add(self, batch):
         block = None if self.spec.blocks is None else batch["strike_id"] // BLOCK
-        n = len(batch["strike_id"])
+        n = len(next(iter(batch.values())))
         self.rows += n
         if block is not None:
             self.block_rows += np.bincount(block, minlength=self.spec.blocks)
@@ -280,11 +285,16 @@ class _Later:
         self.requests = requests
         self.cols = {}
         for c, r in requests.items():
+            todo = np.zeros(1 << KEY_BITS, dtype=np.uint8)
+            todo[[p for lvl, p in r["gather"] if lvl == 0]] |= GATHER
+            if r.get("edges") is not None:
+                todo[r["classify"]] |= CLASSIFY
             self.cols[c] = {
                 "gathered": {b: [] for b in r["gather"]},
                 "refined": {b: np.zeros(1 << _WIDTHS[b[0] + 1], dtype=np.int64)
                             for b in r["refine"]},
-                "hist": None if r.get("range") is None else np.zeros(spec.bins, dtype=np.int64),
+                "todo": todo if todo.any() else todo[:0],
+                "hist": np.zeros(0 if r.get("edges") is None else spec.bins, dtype=np.int64),
                 "curve": None if r.get("curve") is None
                 else np.zeros((spec.blocks, r["curve"].size + 1))}
 
@@ -292,23 +302,35 @@ class _Later:
         block = None if self.spec.blocks is None else batch["strike_id"] // BLOCK
         for c, r in self.requests.items():
             col = self.cols[c]
-            x = np.asarray(batch[c], dtype=float)
+            x = np.ascontiguousarray(batch[c], dtype=float)
+            # The figure's bins across an edge and the first level's gathering in one
+            # compiled sweep.
+            buffer = np.empty(x.size if col["todo"].size else 0)
+            m = bin_and_gather(x, x.view(np.uint64), _SHIFTS[0], col["todo"], buffer,
+                               col["hist"], r.get("edges", _NO_EDGES))
+            if m:
+                bins = sortable_keys(buffer[:m]) >> np.uint64(_SHIFTS[0])
+                for level, prefix in col["gathered"]:
+                    if level == 0:
+                        col["gathered"][level, prefix].append(buffer[:m][bins == prefix])
+            deeper = [b for b in col["gathered"] if b[0]] + list(col["refined"])
+            if col["curve"] is None and not deeper:
+                continue
             keep = ~np.isnan(x)
             x = x[keep]
-            if col["hist"] is not None:
-                col["hist"] += np.histogram(x, bins=self.spec.bins, range=r["range"])[0]
             if col["curve"] is not None:
                 at = np.searchsorted(r["curve"], x, side="left")
                 width = r["curve"].size + 1
                 col["curve"] += np.bincount(block[keep] * width + at,
                                             minlength=col["curve"].size).reshape(
                                                 col["curve"].shape)
-            if not (col["gathered"] or col["refined"]):
+            if not deeper:
                 continue
             keys = sortable_keys(x)
             for level, prefix in col["gathered"]:
-                col["gathered"][level, prefix].append(
-                    x[(keys >> np.uint64(_SHIFTS[level])) == np.uint64(prefix)])
+                if level:
+                    col["gathered"][level, prefix].append(
+                        x[(keys >> np.uint64(_SHIFTS[level])) == np.uint64(prefix)])
             for level, prefix in col["refined"]:
                 inside = keys[(keys >> np.uint64(_SHIFTS[level])) == np.uint64(prefix)]
                 sub = (inside >> np.uint64(_SHIFTS[level + 1])) & np.uint64(
@@ -323,10 +345,16 @@ class _Later:
                 col["gathered"][b] += o["gathered"][b]
             for b in col["refined"]:
                 col["refined"][b] += o["refined"][b]
-            for key in ("hist", "curve"):
-                if col[key] is not None:
-                    col[key] += o[key]
+            col["hist"] += o["hist"]
+            if col["curve"] is not None:
+                col["curve"] += o["curve"]
         return self
+
+
+def _read(spec, names):
+    # The columns a pass reads: ``names``, and strike_id for the blocks of a quasi-random
+    # sampler (or to count rows without another column).
+    return (["strike_id"] if spec.blocks is not None or not names else []) + names
 
 
 def _first_pass(source, spec, columns):
@@ -379,6 +407,36 @@ class _Ranks:
                 child = (level + 1, (prefix << _WIDTHS[level + 1]) | int(b[0]))
                 self.hist[child] = int(sub[b[0]])
                 self.open[r] = (*child, int(inside[0]))
+
+
+def histogram_index(v, edges):
+    """The bin of equal ``edges`` that ``numpy.histogram`` puts each value ``v`` in (values
+    inside [edges[0], edges[-1]]; the kernel's rule, :func:`bin_and_gather`)."""
+    v = np.asarray(v, dtype=float)
+    bins = edges.size - 1
+    j = (((v - edges[0]) / (edges[-1] - edges[0])) * bins).astype(np.int64)
+    j[j == bins] -= 1
+    j[v < edges[j]] -= 1
+    up = (v >= edges[np.minimum(j + 1, bins)]) & (j != bins - 1)
+    j[up] += 1
+    return j
+
+
+def _figure_bins(hist, edges):
+    # The figure's counts from the key bins that lie inside one of its bins, and the key
+    # bins across an edge (or past the ends), whose values the next pass classifies one by
+    # one. numpy's bin is monotone in the value, so a key bin whose least and greatest
+    # float share a figure bin puts all its values there.
+    bins = np.flatnonzero(hist)
+    shift = np.uint64(_SHIFTS[0])
+    lo = key_values(bins.astype(np.uint64) << shift)
+    hi = key_values((bins.astype(np.uint64) << shift) | np.uint64((1 << _SHIFTS[0]) - 1))
+    inside = (lo >= edges[0]) & (hi <= edges[-1])
+    same = np.zeros(bins.size, dtype=bool)
+    same[inside] = histogram_index(lo[inside], edges) == histogram_index(hi[inside], edges)
+    counts = np.zeros(edges.size - 1, dtype=np.int64)
+    np.add.at(counts, histogram_index(lo[same], edges), hist[bins[same]])
+    return counts, bins[~same]
 
 
 def _curve(col, ranks):
@@ -443,7 +501,7 @@ def scan(source, spec, mapper=map):
     Statistics
     """
     parts = source.parts()
-    columns = ["strike_id", *spec.kinds]
+    columns = _read(spec, list(spec.kinds))
     head = next(parts[0].batches(columns), None)
     shifts = {}
     for c, kind in spec.kinds.items():
@@ -473,25 +531,26 @@ def scan(source, spec, mapper=map):
             r = narrow[c].requests()
             st = stats.columns[c]
             if first_later and "curve_v" in st:
-                r["range"] = (st["low"], st["high"])
+                r["edges"] = np.histogram_bin_edges([], bins=spec.bins,
+                                                    range=(st["low"], st["high"]))
+                st["figure_inside"], r["classify"] = _figure_bins(st["hist"], r["edges"])
                 if spec.blocks is not None:
                     r["curve"] = st["curve_v"]
-            if r["gather"] or r["refine"] or "range" in r:
+            if r["gather"] or r["refine"] or "edges" in r:
                 requests[c] = r
         if not requests:
             break
         laters = list(mapper(functools.partial(_later_pass, spec=spec, requests=requests,
-                                               columns=["strike_id", *requests]), parts))
+                                               columns=_read(spec, list(requests))), parts))
         later = laters[0]
         for other in laters[1:]:
             later.merge(other)
         for c, col in later.cols.items():
             narrow[c].update(col)
             st = stats.columns[c]
-            if col["hist"] is not None:
-                st["figure_hist"] = col["hist"]
-                st["figure_edges"] = np.histogram_bin_edges([], bins=spec.bins,
-                                                            range=(st["low"], st["high"]))
+            if col["hist"].size:
+                st["figure_hist"] = st.pop("figure_inside") + col["hist"]
+                st["figure_edges"] = requests[c]["edges"]
             if col["curve"] is not None:
                 # Blocks' counts of X > v_i: the rows past each point, summed from the top.
                 counts = col["curve"][:, ::-1].cumsum(axis=1)[:, ::-1][:, 1:]
