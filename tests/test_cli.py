@@ -220,7 +220,8 @@ BAD = [
       "--peak-rtol", "0.5"], "peak_rtol"),
     (["strike", "--omega", "5", "--location", "5", "--mass", "abc", "--restitution", "1"],
      "--mass"),
-    (["strike", "--location", "5", "--mass", "0.1", "--restitution", "1"], "--omega"),
+    (["strike", "--location", "5", "--mass", "0.1", "--restitution", "1"],
+     "one of --omega, --spin-up or --ramp is required"),
 ]
 
 

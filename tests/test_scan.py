@@ -5,6 +5,7 @@ files that disagree refused by name, and the lazy readers."""
 
 import json
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -302,6 +303,18 @@ def test_dask_engine_and_summary_on_a_cluster(campaign, capsys):
                  "--scheduler", "local:2"]) == 0
     there = json.loads(capsys.readouterr().out)
     assert there == here                                   # the same floats
+
+
+def test_report_on_a_cluster_is_the_same_page(campaign, tmp_path, capsys):
+    pytest.importorskip("dask.distributed")
+    pages = []
+    for extra in ([], ["--scheduler", "local:2"]):
+        page = tmp_path / f"page{len(pages)}.html"
+        assert main(["report", str(campaign), "--out", str(page), "--threshold",
+                     "impulse=1.0", *extra]) == 0
+        # Everything but the time the page was made.
+        pages.append(re.sub(r"<tr><th>report made</th>.*?</tr>", "", page.read_text()))
+    assert pages[0] == pages[1]
 
 
 def test_figure_data_of_a_campaign_equal_those_of_its_rows(campaign):

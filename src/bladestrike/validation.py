@@ -86,6 +86,9 @@ DEFAULT_STEP_TOL = 1e-5
 #: deflection at omega = 10 rad/s may exceed the valid limit of the linear model; the
 #: 10 % figure is this project's choice.)
 DEFAULT_LINEAR_LIMIT = 0.1
+#: Samples per period of the fastest included mode in a strike's time series
+#: (:meth:`bladestrike.strikes.result.StrikeResult.series`, ``strike --series``).
+SERIES_SAMPLES_PER_PERIOD = 20
 
 
 def _is_real(value):

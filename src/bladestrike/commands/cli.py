@@ -8,6 +8,7 @@ the commands that need them.
 """
 
 import argparse
+import contextlib
 import json
 import re
 import sys
@@ -30,6 +31,7 @@ from ..validation import (
     DEFAULT_RECONTACT_ANGLE,
     DEFAULT_TIME,
     DEFAULT_WINDOW,
+    SERIES_SAMPLES_PER_PERIOD,
 )
 
 EXIT_USAGE = 2
@@ -43,24 +45,49 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"bladestrike: error: {message}\n")
 
 
-def _beam_flags(p):
+#: The uniform beam's flags (the Beam fields they set).
+_BEAM_FLAGS = ("length", "E", "I", "rho", "hub_radius")
+
+
+def _beam_flags(p, defaults=True):
+    # ``defaults`` False: the flags default to None, filled from a --scene or the defaults
+    # (_strike_setup), so that a flag given always overrides.
     g = p.add_argument_group("beam (defaults: the paper's Table 1)")
     d = Beam()
-    g.add_argument("--length", type=float, default=d.length, help="beam length L [m] (> 0)")
-    g.add_argument("--E", type=float, default=d.E, help="Young's modulus [Pa] (> 0)")
-    g.add_argument("--I", type=float, default=d.I, help="area moment of inertia [m^4] (> 0)")
-    g.add_argument("--rho", type=float, default=d.rho, help="mass per length [kg/m] (> 0)")
-    g.add_argument("--hub-radius", type=float, default=d.hub_radius, help="hub radius r [m]")
-    g.add_argument("--direction", default=DEFAULT_DIRECTION, choices=validation.DIRECTIONS,
+
+    def default(value):
+        return value if defaults else None
+
+    g.add_argument("--length", type=float, default=default(d.length),
+                   help="beam length L [m] (> 0)")
+    g.add_argument("--E", type=float, default=default(d.E), help="Young's modulus [Pa] (> 0)")
+    g.add_argument("--I", type=float, default=default(d.I),
+                   help="area moment of inertia [m^4] (> 0)")
+    g.add_argument("--rho", type=float, default=default(d.rho),
+                   help="mass per length [kg/m] (> 0)")
+    g.add_argument("--hub-radius", type=float, default=default(d.hub_radius),
+                   help="hub radius r [m]")
+    g.add_argument("--direction", default=default(DEFAULT_DIRECTION),
+                   choices=validation.DIRECTIONS,
                    help=f"bending direction (default {DEFAULT_DIRECTION}: in the plane of "
                         f"rotation)")
-    g.add_argument("--modes", type=int, default=DEFAULT_MODES,
+    g.add_argument("--modes", type=int, default=default(DEFAULT_MODES),
                    help=f"number of modes, 1..{validation.MAX_MODES} (default {DEFAULT_MODES}, "
                         f"as the paper)")
 
 
+@contextlib.contextmanager
+def _warnings_to_stderr():
+    # The block's warnings printed as "bladestrike: warning: ..." lines after it.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for w in caught:
+        print(f"bladestrike: warning: {w.message}", file=sys.stderr)
+
+
 def _beam(args):
-    return Beam(length=args.length, E=args.E, I=args.I, rho=args.rho, hub_radius=args.hub_radius)
+    return Beam(**{k: getattr(args, k) for k in _BEAM_FLAGS})
 
 
 def build_parser():
@@ -107,7 +134,10 @@ def _add_modes(sub):
 
 def _add_strike(sub):
     p = sub.add_parser("strike", help="one strike: impulse, energy and maxima of the response")
-    speed = p.add_mutually_exclusive_group(required=True)
+    p.add_argument("--scene", default=None, metavar="FILE.toml",
+                   help="take the beam or blade, [model] and constant or profile [rotor].omega "
+                        "of a scene file; the flags given override them")
+    speed = p.add_mutually_exclusive_group()
     speed.add_argument("--omega", type=float, help="hub speed [rad/s] (>= 0)")
     speed.add_argument("--spin-up", type=float, nargs=2, metavar=("FINAL", "DURATION"),
                        help="hub spins up from rest to FINAL rad/s in DURATION s (Kane, Ryan "
@@ -115,7 +145,7 @@ def _add_strike(sub):
     speed.add_argument("--ramp", type=float, nargs="+", metavar="T W",
                        help="piecewise linear hub speed through the points T W [T W ...] "
                             "([s] [rad/s], first T = 0)")
-    p.add_argument("--step-tol", type=float, default=validation.DEFAULT_STEP_TOL,
+    p.add_argument("--step-tol", type=float, default=None,
                    help="relative step tolerance of the changing-speed integrator "
                         f"(default {validation.DEFAULT_STEP_TOL:g})")
     p.add_argument("--location", type=float, required=True,
@@ -125,35 +155,34 @@ def _add_strike(sub):
                    help="coefficient of restitution e, in [0, 1]")
     p.add_argument("--time", type=float, default=DEFAULT_TIME,
                    help=f"strike time t_I [s] (default {DEFAULT_TIME:g})")
-    p.add_argument("--window", type=float, default=DEFAULT_WINDOW,
-                   help=f"window after impact over which maxima are taken [s] (default "
-                        f"{DEFAULT_WINDOW:g}; its peak search may screen at most "
+    p.add_argument("--window", type=float, default=None,
+                   help=f"window after impact over which maxima are taken [s] (default: the "
+                        f"--scene's [window].duration, else {DEFAULT_WINDOW:g}; its peak "
+                        f"search may screen at most "
                         f"{validation.MAX_WINDOW_WORK:g} modes x grid intervals)")
     p.add_argument("--particle-velocity", type=float, default=DEFAULT_PARTICLE_VELOCITY,
                    help=f"particle velocity before impact along the bending direction [m/s] "
                         f"(default {DEFAULT_PARTICLE_VELOCITY:g}, as the paper)")
     low, high = validation.PEAK_RTOL_RANGE
-    p.add_argument("--peak-rtol", type=float, default=DEFAULT_PEAK_RTOL,
+    p.add_argument("--peak-rtol", type=float, default=None,
                    help=f"relative tolerance of the maxima, in [{low:g}, {high:g}] (default "
                         f"{DEFAULT_PEAK_RTOL:g})")
-    p.add_argument("--impact", default=DEFAULT_IMPACT, choices=validation.IMPACT_MODELS,
+    p.add_argument("--impact", default=None, choices=validation.IMPACT_MODELS,
                    help=f"impact model: the paper's rigid impact, a contact spring and "
                         f"dashpot, or a soft-body force pulse (default {DEFAULT_IMPACT}; the "
                         f"last two converge in modes)")
-    p.add_argument("--contact-stiffness", type=float,
-                   default=validation.DEFAULT_CONTACT_STIFFNESS,
+    p.add_argument("--contact-stiffness", type=float, default=None,
                    help=f"contact spring k_c [N/m] of --impact contact (> 0, default "
                         f"{validation.DEFAULT_CONTACT_STIFFNESS:g})")
-    p.add_argument("--pulse-shape", default=validation.DEFAULT_PULSE_SHAPE,
-                   choices=validation.PULSE_SHAPES,
+    p.add_argument("--pulse-shape", default=None, choices=validation.PULSE_SHAPES,
                    help=f"force pulse of --impact pulse (default {validation.DEFAULT_PULSE_SHAPE})")
     p.add_argument("--pulse-duration", type=float, default=None,
                    help="pulse duration [s] (> 0; default: the length of a substitute bird "
                         "of the given mass over the approach speed)")
-    p.add_argument("--linear-limit", type=float, default=DEFAULT_LINEAR_LIMIT,
+    p.add_argument("--linear-limit", type=float, default=None,
                    help=f"warn when the max tip deflection exceeds this fraction of L, in "
                         f"(0, 1] (default {DEFAULT_LINEAR_LIMIT:g})")
-    p.add_argument("--damping", type=float, nargs="+", default=[DEFAULT_DAMPING],
+    p.add_argument("--damping", type=float, nargs="+", default=None,
                    metavar="ZETA",
                    help=f"modal damping ratio of every mode, or one per mode, in [0, "
                         f"{validation.MAX_DAMPING:g}] (default {DEFAULT_DAMPING:g}, as the "
@@ -169,7 +198,13 @@ def _add_strike(sub):
                    help=f"most contacts followed, 1..{validation.MAX_CONTACTS} (default "
                         f"{DEFAULT_MAX_CONTACTS})")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    _beam_flags(p)
+    p.add_argument("--series", default=None, metavar="FILE.csv",
+                   help="write t, tip deflection and root moment over the window, "
+                        f"{SERIES_SAMPLES_PER_PERIOD} samples per period of the fastest mode")
+    p.add_argument("--plot", default=None, metavar="FILE.png",
+                   help="draw the tip deflection and root moment over the window, maxima "
+                        "marked")
+    _beam_flags(p, defaults=False)
     p.set_defaults(func=_cmd_strike)
 
 
@@ -303,11 +338,8 @@ def _modes_beam(args):
 def _cmd_modes(args):
     from ..model.rotating import rotating_solution
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with _warnings_to_stderr():
         beam, modes, direction = _modes_beam(args)
-    for w in caught:
-        print(f"bladestrike: warning: {w.message}", file=sys.stderr)
     if args.plot is not None and not max(args.omega) > 0.0:
         raise ValueError("omega: --plot draws the frequencies from 0 to the largest --omega, "
                          "which must be > 0")
@@ -371,16 +403,156 @@ def _speed_profile(args):
     return None
 
 
+#: The strike flags a --scene's [model] gives where they are not given, and their defaults.
+_MODEL_FLAGS = {"modes": DEFAULT_MODES, "direction": DEFAULT_DIRECTION,
+                "peak_rtol": DEFAULT_PEAK_RTOL, "linear_limit": DEFAULT_LINEAR_LIMIT,
+                "damping": [DEFAULT_DAMPING], "step_tol": validation.DEFAULT_STEP_TOL}
+#: The impact flags (the ImpactModel fields they set).
+_IMPACT_FLAGS = {"impact": "kind", "contact_stiffness": "contact_stiffness",
+                 "pulse_shape": "pulse_shape", "pulse_duration": "pulse_duration"}
+
+
+def _scene_rotor(path):
+    # A scene file's [rotor].omega as a constant speed [rad/s], a SpeedProfile, or None
+    # (drawn at random: not one strike's speed); and its [window].duration or None.
+    import tomllib
+
+    from ..model.speed_profiles import parse_profile
+
+    with open(path, "rb") as f:
+        doc = tomllib.load(f)
+    omega = doc.get("rotor", {}).get("omega")
+    window = doc.get("window", {}).get("duration")
+    if isinstance(omega, (int, float)) and not isinstance(omega, bool):
+        return float(omega), window
+    if isinstance(omega, dict) and "profile" in omega:
+        return parse_profile("[rotor].omega", omega), window
+    return None, window
+
+
+def _strike_setup(args):
+    # Fill the strike flags not given from --scene ([beam], [model], [rotor].omega) or the
+    # defaults: args.beam (a Beam or Blade), args.impact_model, args.profile (None: constant
+    # args.omega), and the [model] flags.
+    from dataclasses import asdict, replace
+
+    from ..model.impact import ImpactModel
+
+    given = {k: getattr(args, k) for k in _BEAM_FLAGS if getattr(args, k) is not None}
+    beam, model, rotor, window = Beam(), None, None, None
+    if args.scene is not None:
+        from ..scene.parsing import load_beam
+
+        beam, model = load_beam(args.scene)
+        rotor, window = _scene_rotor(args.scene)
+        if given and not isinstance(beam, Beam):
+            raise ValueError(f"{'--' + next(iter(given)).replace('_', '-')}: the blade of "
+                             f"scene {args.scene} has its own properties (a uniform beam's "
+                             f"flags do not apply)")
+    args.beam = replace(beam, **given) if given else beam
+    if args.window is None:
+        args.window = DEFAULT_WINDOW if window is None else window
+    for k, default in _MODEL_FLAGS.items():
+        if getattr(args, k) is None:
+            value = default if model is None else getattr(model, k)
+            if k == "damping" and model is not None:
+                # One ratio for all modes stays one, whatever --modes says.
+                value = [value[0]] if len(set(value)) == 1 else list(value)
+            setattr(args, k, value)
+    fields = asdict(ImpactModel() if model is None else model.impact)
+    fields.update({_IMPACT_FLAGS[k]: getattr(args, k) for k in _IMPACT_FLAGS
+                   if getattr(args, k) is not None})
+    args.impact_model = ImpactModel(**fields)
+    args.impact = args.impact_model.kind
+    if model is not None and model.recontact is not None and not args.recontact:
+        args.recontact = True
+        args.recontact_angle = args.recontact_angle or model.recontact.angle
+        args.max_contacts = args.max_contacts or model.recontact.max_contacts
+    args.profile = _speed_profile(args)
+    if args.omega is None and args.profile is None:
+        if isinstance(rotor, float):
+            args.omega = rotor
+        elif rotor is not None:
+            args.profile = rotor
+        else:
+            raise ValueError("one of --omega, --spin-up or --ramp is required"
+                             + ("" if args.scene is None else
+                                f" (scene {args.scene} draws [rotor].omega at random)"))
+    for name in ("series", "plot"):
+        if getattr(args, name) is not None:
+            _check_writable(name, getattr(args, name))
+
+
+def _write_series(args, r):
+    # --series (CSV: t, tip deflection, root moment) and --plot (PNG) of one strike.
+    if args.series is None and args.plot is None:
+        return
+    s = r.series()
+    if args.series is not None:
+        from ..atomic import atomic_path
+
+        with atomic_path(args.series) as tmp:
+            np.savetxt(tmp, np.column_stack([s["t"], s["tip_deflection"], s["root_moment"]]),
+                       delimiter=",", header="t [s],tip_deflection [m],root_moment [N m]",
+                       comments="", fmt="%.17g")
+    if args.plot is not None:
+        _strike_picture(r, s, args.plot)
+
+
+def _strike_picture(r, s, path):
+    # Tip deflection and root moment over the window, their certified maxima marked.
+    from ..risk.figures import pyplot, save_png
+
+    fig, axes = pyplot().subplots(2, 1, figsize=(8.0, 5.6), sharex=True)
+    for ax, key, peak, when, label in (
+            (axes[0], "tip_deflection", r.max_tip_deflection, r.time_of_max,
+             "tip deflection [m]"),
+            (axes[1], "root_moment", r.max_root_moment, r.time_of_max_root_moment,
+             "root bending moment [N m]")):
+        ax.plot(s["t"], s[key], color="C0", lw=0.8)
+        sign = np.sign(np.interp(when, s["t"], s[key])) or 1.0
+        ax.plot([when], [sign * peak], "o", color="C3", ms=5,
+                label=f"max |.| = {peak:.4g} at t = {when:.4g} s")
+        if r.contact_duration > 0:
+            ax.axvspan(r.time, r.time + r.contact_duration, color="0.85", lw=0,
+                       label=f"contact {r.contact_duration:.3g} s")
+        ax.set_ylabel(label)
+        # Above the panel, clear of the trace and its maximum.
+        ax.legend(fontsize=8, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2,
+                  frameon=False, borderaxespad=0.2)
+        ax.grid(alpha=0.3)
+    axes[1].set_xlabel("time t [s]")
+    fig.suptitle(f"strike at t_I = {r.time:g} s, a = {r.location:g} m, m = {r.mass:g} kg, "
+                 f"e = {r.restitution:g} ({r.impact.kind}; {r.solution.n} modes)", fontsize=9,
+                 x=0.02, ha="left")
+    fig.tight_layout(h_pad=1.8)
+    save_png(fig, path)
+
+
+def _check_writable(name, path):
+    # ValueError naming ``name`` when the file ``path`` cannot be written (before anything
+    # is computed or written).
+    import os
+    from pathlib import Path
+
+    folder = Path(path).resolve().parent
+    if Path(path).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise ValueError(f"--{name}: cannot write {path} (its directory must exist and be "
+                         f"writable)")
+
+
 def _cmd_profile_strike(args, profile):
     # `strike` under a speed profile: the changing-speed integrator (restitution only).
     from ..model.rotating import rotating_solution
     from ..outputs import COLUMNS, STRIKE_JSON_KEYS
     from ..strikes.changing_speed import profile_strike_many
 
-    if args.impact != "restitution" or args.recontact or args.damping != [DEFAULT_DAMPING]:
+    if args.impact != "restitution" or args.recontact or any(args.damping):
         raise ValueError("impact must be restitution, without --recontact or --damping, "
                          "with --spin-up or --ramp (the changing-speed integrator's model)")
-    beam = _beam(args)
+    if args.series is not None or args.plot is not None:
+        raise ValueError("series and plot are drawn at a constant speed (--omega) only")
+    beam = args.beam
     r = profile_strike_many(beam, args.modes, profile, args.location, args.mass,
                             args.restitution, args.particle_velocity, time=args.time,
                             direction=args.direction, window=args.window,
@@ -407,35 +579,33 @@ def _cmd_profile_strike(args, profile):
 
 
 def _cmd_strike(args):
-    from ..model.impact import ImpactModel, Recontact
+    from ..model.impact import Recontact
     from ..model.rotating import rotating_solution
     from ..outputs import COLUMNS, STRIKE_JSON_KEYS
     from ..strikes.single import strike
 
-    profile = _speed_profile(args)
+    with _warnings_to_stderr():
+        _strike_setup(args)
+    profile = args.profile
     if profile is not None and not profile.is_constant:
         _cmd_profile_strike(args, profile)
         return
     if profile is not None:
         args.omega = profile.final       # a constant profile is a constant speed
-    beam = _beam(args)
-    impact = ImpactModel(args.impact, contact_stiffness=args.contact_stiffness,
-                         pulse_shape=args.pulse_shape, pulse_duration=args.pulse_duration)
-    sol = rotating_solution(beam, args.modes, args.omega, args.direction)
+    impact = args.impact_model
+    sol = rotating_solution(args.beam, args.modes, args.omega, args.direction)
     validation.recontact(args.recontact, impact.kind,
                          (args.recontact_angle, args.max_contacts) != (None, None))
     angle = DEFAULT_RECONTACT_ANGLE if args.recontact_angle is None else args.recontact_angle
     most = DEFAULT_MAX_CONTACTS if args.max_contacts is None else args.max_contacts
     follow = Recontact(angle, most) if args.recontact else False
     damping = args.damping[0] if len(args.damping) == 1 else args.damping
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with _warnings_to_stderr():
         r = strike(sol, args.location, args.mass, args.restitution, time=args.time,
                    window=args.window, particle_velocity=args.particle_velocity,
                    peak_rtol=args.peak_rtol, linear_limit=args.linear_limit,
                    impact=impact, damping=damping, recontact=follow)
-    for w in caught:
-        print(f"bladestrike: warning: {w.message}", file=sys.stderr)
+    _write_series(args, r)
     values = {"frequencies_hz": sol.frequencies_hz.tolist(),
               **{key: getattr(r, key) for key in STRIKE_JSON_KEYS[1:]}}
     if args.recontact:
@@ -446,9 +616,9 @@ def _cmd_strike(args):
         return
     print(f"strike on a {args.direction} beam, {args.modes} modes, omega = {args.omega:g} rad/s, "
           f"{args.impact} impact"
-          + (f" (k_c = {args.contact_stiffness:g} N/m, contact {r.contact_duration:.6g} s)"
+          + (f" (k_c = {impact.contact_stiffness:g} N/m, contact {r.contact_duration:.6g} s)"
              if args.impact == "contact" else "")
-          + (f" ({args.pulse_shape} pulse of {r.contact_duration:.6g} s)"
+          + (f" ({impact.pulse_shape} pulse of {r.contact_duration:.6g} s)"
              if args.impact == "pulse" else "") + ": "
           f"a = {args.location:g} m, m = {args.mass:g} kg, e = {args.restitution:g}, "
           f"t_I = {args.time:g} s, window {args.window:g} s")

@@ -130,6 +130,35 @@ class StrikeResult:
         """Root bending moment EI u2''(0, t) [N m] at absolute times ``t`` [s]."""
         return self._series(self.solution.root_moment_coefficients[None, :], t)[0]
 
+    def series(self, samples_per_period=validation.SERIES_SAMPLES_PER_PERIOD):
+        """Tip deflection and root moment over the window, sampled finely enough to resolve
+        the fastest included mode.
+
+        Parameters
+        ----------
+        samples_per_period : int
+            Samples per period 2 pi / Omega_n of the fastest mode, >= 2 (default 20).
+
+        Returns
+        -------
+        dict of ndarray, shape (S,)
+            ``t`` [s]: S equally spaced absolute times from the strike time t_I to
+            t_I + window inclusive, S - 1 = ceil(window Omega_n samples_per_period / (2 pi));
+            ``tip_deflection`` [m]; ``root_moment`` [N m]. (For a re-contact sequence each
+            sample re-runs the sequence up to it: slower.)
+        """
+        if isinstance(samples_per_period, bool) or not isinstance(
+                samples_per_period, (int, np.integer)) or samples_per_period < 2:
+            raise ValueError(f"samples_per_period must be an integer >= 2, got "
+                             f"{samples_per_period!r}")
+        fastest = float(self.solution.frequencies[-1]) / (2.0 * np.pi)
+        steps = max(1, int(np.ceil(self.window * fastest * samples_per_period)))
+        t = self.time + np.linspace(0.0, self.window, steps + 1)
+        coef = np.stack([self.solution.tip_coefficients,
+                         self.solution.root_moment_coefficients])
+        tip, moment = self._series(coef, t)
+        return {"t": t, "tip_deflection": tip, "root_moment": moment}
+
     def shape(self, x, t):
         """Deflection u2(x, t) [m] at positions ``x`` [m] and one absolute time ``t`` [s]."""
         x = np.atleast_1d(np.asarray(x, dtype=float))
