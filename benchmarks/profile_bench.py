@@ -372,9 +372,9 @@ def main():
                       np.zeros((0, 2, n)), buf["p"], buf["g"], buf["ydot"], buf["before"], rows)
 
     def impact():
-        restitution_strikes(0, count, np.empty(0), spec, coef, scene.window, strikes, buf["p"],
-                            buf["g"], buf["ydot"], buf["before"], buf["after"],
-                            np.empty((0, 2, 2)), rows)
+        restitution_strikes(0, count, np.empty(0), spec, coef, scene.window,
+                            np.ones(2, dtype=bool), strikes, buf["p"], buf["g"], buf["ydot"],
+                            buf["before"], buf["after"], np.empty((0, 2, 2)), rows)
 
     no_table = location_table.no_table(n)
 

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
+from bladestrike import PAPER_BEAM, Beam, rotating_solution, sequence_many, strike, strike_many
 from bladestrike.kernels.pulse import projectile_length
 from bladestrike.model.impact import ImpactModel
 from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
@@ -200,3 +200,50 @@ def test_cli_pulse_strike_prints_its_duration(capsys):
     out = capsys.readouterr().out
     # Default duration: the 0.1 kg substitute bird's length (81 mm) over 25 m/s.
     assert "rect pulse of 0.00324944 s" in out
+
+
+@pytest.mark.parametrize("n, zeta, window", [(3, 0.0, 2.0), (20, 0.0, 1.0), (20, 0.05, 1.0),
+                                             (40, 0.0, 0.05), (7, 0.3, 3.0)])
+def test_the_pruning_bounds_hold(n, zeta, window):
+    # kernels/pulse.py skips a pulse's maximum where its bound is below half the free
+    # phase's floor: the bound must hold over the pulse (dense samples of the pulse's own
+    # closed form) and the floor must be below the free phase's certified maximum.
+    from bladestrike.kernels.pulse import _free_floor, _phase_bound, pulse_phase
+    from bladestrike.strikes.free_response import output_coefficients
+
+    sol = rotating_solution(PAPER_BEAM, n, 5.0)
+    coef = output_coefficients(sol)
+    rng = np.random.default_rng(n)
+    floors = []
+    for a, m, e in zip(rng.uniform(0.2, 5.0, 12), rng.lognormal(np.log(0.1), 1.0, 12),
+                       rng.uniform(0.0, 1.0, 12)):
+        r = strike(sol, a, m, e, impact="pulse", window=window, damping=zeta)
+        series, (spec, p, shape, width, impulse, eta0, etadot0) = r.phase
+        end = min(width, window)
+        state, maxima = np.empty((2, n)), np.empty((2, 2))
+        pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, window,
+                    np.ones(2, dtype=bool), False, state, maxima)
+        tau = np.linspace(0.0, end, 4001)
+        dense = np.empty((2, tau.size))
+        series(spec, p, shape, width, impulse, eta0, etadot0, coef, tau, dense)
+        for o, peak in ((0, r.max_tip_deflection), (1, r.max_root_moment)):
+            bound = _phase_bound(spec, p, coef[o], impulse, end, eta0, etadot0)
+            assert np.abs(dense[o]).max() <= bound * (1 + 1e-12)
+            floor = _free_floor(spec, coef[o], state, window - end)
+            assert floor <= peak * (1 + 1e-6) * (1 + 1e-12)
+            floors.append(floor)
+    # Not vacuous: the tip's floor is positive wherever the slowest half period fits.
+    assert (max(floors) > 0) == (math.pi / sol.frequencies[0] <= window - 0.01)
+
+
+def test_pruned_and_searched_pulses_give_the_same_window_maxima():
+    # The batch prunes, a sequence does not: one strike each way, the same maxima.
+    sol = rotating_solution(PAPER_BEAM, 12, 5.0)
+    a = np.linspace(0.3, 5.0, 40)
+    batch = strike_many(sol, a, 0.1, 0.3, impact="pulse", window=1.0)
+    for i in range(a.size):
+        seq = sequence_many(sol, [0, 1], 0.0, a[i], 0.1, 0.3, impact="pulse", window=1.0,
+                            recontact=False)
+        for key in ("max_tip_deflection", "max_root_moment"):
+            # Two certified values of one maximum: within 2 rtol of each other.
+            assert seq[key][0] == pytest.approx(batch[key][i], rel=2 * RTOL), (i, key)

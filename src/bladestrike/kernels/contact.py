@@ -473,12 +473,12 @@ def contact_impact(contact, spec, p, mass, restitution, overlap, ydot, eta0, eta
 
 
 @kernel
-def contact_strikes(lo, hi, contact, spec, coef, horizon, strikes, p, inverse_mass, ydot,
-                    before, after, phase_max, out):
+def contact_strikes(lo, hi, contact, spec, coef, horizon, want, strikes, p, inverse_mass,
+                    ydot, before, after, phase_max, out):
     """Impact stage of a strike batch with the contact model.
 
     As :func:`bladestrike.kernels.pulse.pulse_strikes`, with the contact parameters
-    ``contact`` and the maxima during the contact phase.
+    ``contact`` and the maxima during the contact phase (of both outputs, whatever ``want``).
     """
     for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])

@@ -32,7 +32,22 @@ porosity, as reviewed by Heimbs 2011), l = 2 (2 m / (pi rho_b))^(1/3).
 The maxima of the outputs during the pulse are taken on a grid of SAMPLES_PER_PERIOD steps per
 period of the fastest of the modes and the pulse, and refined by golden-section search
 around the best sample (the free phase after it has the certified search of
-:mod:`bladestrike.kernels.peak`).
+:mod:`bladestrike.kernels.peak`). A strike's window maximum is the larger of the two, so
+in a batch the pulse's is not searched where a bound shows the free phase's is larger
+(:func:`pulse_phase`'s ``prune``; the result is the same):
+
+* during the pulse, |c . eta(t)| <= sum_k |c_k| (R0_k + |p_k| J min(T, 1 / omega_k)), with
+  R0_k the envelope of mode k's free response from the state before it, since the impulse
+  response exp(-sigma u) sin(omega u) / omega is at most min(u, 1 / omega) and the force,
+  positive, integrates to J;
+* after it, within half a period pi / omega_k of mode k (inside the window), its term
+  reaches its envelope A_k exp(-sigma_k pi / omega_k) while the others' sum is at most
+  S - A_k: the free phase's maximum is at least max_k (A_k exp(-sigma_k pi / omega_k) -
+  (S - A_k)).
+
+Where the first is below PRUNE_SHARE of the second, the certified free maximum (within
+rtol <= 0.1 of the true one) is above every value during the pulse, and the pulse's maximum
+is left at 0.
 """
 
 import math
@@ -57,6 +72,9 @@ from .layouts import (
 SAMPLES_PER_PERIOD = 16
 #: Golden-section steps refining a maximum within one grid step either side.
 GOLDEN_STEPS = 60
+#: The pulse's maximum is skipped where its bound is below this share of the free phase's
+#: least maximum (module docstring).
+PRUNE_SHARE = 0.5
 
 
 @kernel
@@ -118,8 +136,38 @@ def _output(spec, p, eta0, etadot0, shape, width, force, coef, t):
 
 
 @kernel
-def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, state_out,
-                maxima):
+def _phase_bound(spec, p, c, impulse, end, eta0, etadot0):
+    # At most |c . eta(t)| over the pulse's [0, end] (module docstring).
+    total = 0.0
+    for k in range(spec.shape[1]):
+        w = spec[2, k]
+        envelope = math.hypot(eta0[k], (etadot0[k] + spec[1, k] * eta0[k]) / w)
+        total += abs(c[k]) * (envelope + abs(p[k]) * impulse * min(end, 1.0 / w))
+    return total
+
+
+@kernel
+def _free_floor(spec, c, state, span):
+    # At least max |c . eta| over the free response of length ``span`` [s] from ``state``
+    # (module docstring); 0 where no mode's half period fits.
+    n = spec.shape[1]
+    total = 0.0
+    for k in range(n):
+        w = spec[2, k]
+        total += abs(c[k]) * math.hypot(state[0, k], (state[1, k] + spec[1, k] * state[0, k]) / w)
+    floor = 0.0
+    for k in range(n):
+        w = spec[2, k]
+        half = math.pi / w
+        if half <= span:
+            a = abs(c[k]) * math.hypot(state[0, k], (state[1, k] + spec[1, k] * state[0, k]) / w)
+            floor = max(floor, a * math.exp(-spec[1, k] * half) - (total - a))
+    return floor
+
+
+@kernel
+def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, want, prune,
+                state_out, maxima):
     """The pulse phase of one strike: the state at its end and the output maxima.
 
     Parameters
@@ -140,10 +188,17 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
         Output coefficients (tip deflection, root moment).
     horizon : float
         End of the observation window [s]: a pulse longer than it is followed to there.
+    want : ndarray of bool, shape (2,)
+        The outputs whose maxima are asked for (the others' are left 0).
+    prune : bool
+        Leave a maximum 0 where the free response after the pulse, undisturbed to the
+        horizon, certainly exceeds it (module docstring): for a strike of a batch, not for a
+        sequence, whose next strike may come first.
     state_out : ndarray, shape (2, n)
         Written: eta, eta' at the end of the pulse (or at the horizon).
     maxima : ndarray, shape (2, 2)
-        Written: (max |output|, its time) over the pulse, per output.
+        Written: (max |output|, its time) over the pulse, per output; (0, 0) for one not
+        wanted or pruned.
 
     Returns
     -------
@@ -164,6 +219,11 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, st
     golden = 0.5 * (math.sqrt(5.0) - 1.0)
     for o in range(2):
         c = coef[o]
+        maxima[o, 0] = 0.0
+        maxima[o, 1] = 0.0
+        if not want[o] or (prune and _phase_bound(spec, p, c, impulse, end, eta0, etadot0)
+                           < PRUNE_SHARE * _free_floor(spec, c, state_out, horizon - end)):
+            continue
         best = -1.0
         tbest = 0.0
         for j in range(steps + 1):
@@ -208,30 +268,32 @@ def pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, tau, out):
 
 @kernel
 def pulse_impact(pulse, spec, p, mass, restitution, relative, eta0, etadot0, coef, horizon,
-                 after, maxima):
+                 want, prune, after, maxima):
     """One soft-body strike of approach speed ``relative`` > 0 [m/s] from (eta0, eta0').
 
-    ``pulse`` is a pulse parameter array (:mod:`bladestrike.kernels.layouts`); ``after`` and
-    ``maxima`` are written as by :func:`pulse_phase`. Returns (the end of the pulse [s],
-    the change of the particle's velocity [m/s], the impulse [N s]).
+    ``pulse`` is a pulse parameter array (:mod:`bladestrike.kernels.layouts`); ``want``,
+    ``prune``, ``after`` and ``maxima`` as for :func:`pulse_phase`, which writes the last
+    two. Returns (the end of the pulse [s], the change of the particle's velocity [m/s],
+    the impulse [N s]).
     """
     impulse = mass * (1.0 + restitution) * relative
     width = pulse_width(pulse[PULSE_DURATION], mass, pulse[PULSE_DENSITY], pulse[PULSE_ASPECT],
                         relative)
     end = pulse_phase(spec, p, int(pulse[PULSE_SHAPE]), width, impulse, eta0, etadot0, coef,
-                      horizon, after, maxima)
+                      horizon, want, prune, after, maxima)
     return end, (1.0 + restitution) * relative, impulse
 
 
 @kernel
-def pulse_strikes(lo, hi, pulse, spec, coef, horizon, strikes, p, inverse_mass, ydot, before,
-                  after, phase_max, out):
+def pulse_strikes(lo, hi, pulse, spec, coef, horizon, want, strikes, p, inverse_mass, ydot,
+                  before, after, phase_max, out):
     """Impact stage of a strike batch with the pulse model.
 
     As :func:`bladestrike.kernels.restitution.restitution_strikes`, with the pulse parameters
     ``pulse``, the modal spectrum ``spec``, the output coefficients ``coef`` (2, n), the
     horizon [s] to which a pulse is followed, and ``phase_max`` (N, 2, 2) written with the
-    maxima during the pulse.
+    maxima during the pulse of the outputs in ``want`` that can beat the free phase's
+    (pruned: :func:`pulse_phase`).
     """
     for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])
@@ -241,6 +303,7 @@ def pulse_strikes(lo, hi, pulse, spec, coef, horizon, strikes, p, inverse_mass, 
         if relative > 0.0:
             end, dv, impulse = pulse_impact(
                 pulse, spec, p[i], strikes[STRIKE_MASS, i], strikes[STRIKE_RESTITUTION, i],
-                relative, before[i, 0], before[i, 1], coef, horizon, after[i], phase_max[i])
+                relative, before[i, 0], before[i, 1], coef, horizon, want, True, after[i],
+                phase_max[i])
         finish_impact(out, i, strikes[STRIKE_VELOCITY, i] + dv, impulse, end)
 

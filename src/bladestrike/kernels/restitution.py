@@ -74,19 +74,20 @@ def restitution_impact(p, inverse_mass, mass, restitution, relative, after):
 
 
 @kernel
-def restitution_strikes(lo, hi, params, spec, coef, horizon, strikes, p, inverse_mass, ydot,
-                        before, after, phase_max, out):
+def restitution_strikes(lo, hi, params, spec, coef, horizon, want, strikes, p, inverse_mass,
+                        ydot, before, after, phase_max, out):
     """Impact stage of a strike batch with the restitution model.
 
     Every impact model's stage takes the same arguments (:mod:`bladestrike.kernels.batch`):
-    the range lo .. hi - 1 of the strikes it computes, its parameter array ``params`` (none here:
-    shape (0,)), the modal spectrum ``spec``, the
-    output coefficients ``coef`` (2, n), the horizon [s] to which an impact phase is
-    followed, the strikes, the outputs of :func:`bladestrike.kernels.batch.setup_strikes`
-    (``p``, ``inverse_mass``, ``ydot``, ``before``), and writes ``after`` (N, 2, n), the
-    modal state after impact, ``phase_max`` (maxima during the phase; (0, 2, 2) here: the
-    impact is instantaneous) and in ``out`` the rows of the particle velocity, the impulse
-    and the contact duration.
+    the range lo .. hi - 1 of the strikes it computes, its parameter array ``params`` (none
+    here: shape (0,)), the modal spectrum ``spec``, the output coefficients ``coef`` (2, n),
+    the horizon [s] to which an impact phase is followed, ``want`` (2,) bool: the outputs
+    whose maxima are asked for (a phase's other maximum may be left 0; no phase here), the
+    strikes, the outputs of :func:`bladestrike.kernels.batch.setup_strikes` (``p``,
+    ``inverse_mass``, ``ydot``, ``before``), and writes ``after`` (N, 2, n), the modal state
+    after impact, ``phase_max`` (maxima during the phase; (0, 2, 2) here: the impact is
+    instantaneous) and in ``out`` the rows of the particle velocity, the impulse and the
+    contact duration.
     """
     for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])

@@ -236,8 +236,8 @@ def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, ou
              np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
              np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
     impact_stage = _IMPACT_STAGES[impact.kind]
-    impact_args = (impact.stage_array(), spec, coef, window, strikes, p, inverse_mass, ydot,
-                   before, after, phase_max, rows)
+    impact_args = (impact.stage_array(), spec, coef, window, want, strikes, p, inverse_mass,
+                   ydot, before, after, phase_max, rows)
     finish = (spec, coef, window, rtol, want, after, phase_max, rows, modal, tables, loc_table)
 
     def stages(lo, hi):
