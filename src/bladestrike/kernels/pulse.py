@@ -54,7 +54,7 @@ import math
 
 import numpy as np
 
-from .._jit import kernel
+from .._jit import inline_kernel, kernel
 from .batch import approach_speed, clear_maxima, copy_state, finish_impact
 from .free_response import free_mode
 from .layouts import (
@@ -135,14 +135,20 @@ def _output(spec, p, eta0, etadot0, shape, width, force, coef, t):
     return y
 
 
+@inline_kernel
+def _envelope(spec, k, eta, etadot):
+    # The envelope of mode k's free response from (eta, eta'): hypot(eta, (eta' + sigma
+    # eta) / omega), which the response's magnitude never exceeds for t >= 0.
+    return math.hypot(eta, (etadot + spec[1, k] * eta) / spec[2, k])
+
+
 @kernel
 def _phase_bound(spec, p, c, impulse, end, eta0, etadot0):
     # At most |c . eta(t)| over the pulse's [0, end] (module docstring).
     total = 0.0
     for k in range(spec.shape[1]):
-        w = spec[2, k]
-        envelope = math.hypot(eta0[k], (etadot0[k] + spec[1, k] * eta0[k]) / w)
-        total += abs(c[k]) * (envelope + abs(p[k]) * impulse * min(end, 1.0 / w))
+        total += abs(c[k]) * (_envelope(spec, k, eta0[k], etadot0[k])
+                              + abs(p[k]) * impulse * min(end, 1.0 / spec[2, k]))
     return total
 
 
@@ -153,14 +159,12 @@ def _free_floor(spec, c, state, span):
     n = spec.shape[1]
     total = 0.0
     for k in range(n):
-        w = spec[2, k]
-        total += abs(c[k]) * math.hypot(state[0, k], (state[1, k] + spec[1, k] * state[0, k]) / w)
+        total += abs(c[k]) * _envelope(spec, k, state[0, k], state[1, k])
     floor = 0.0
     for k in range(n):
-        w = spec[2, k]
-        half = math.pi / w
+        half = math.pi / spec[2, k]
         if half <= span:
-            a = abs(c[k]) * math.hypot(state[0, k], (state[1, k] + spec[1, k] * state[0, k]) / w)
+            a = abs(c[k]) * _envelope(spec, k, state[0, k], state[1, k])
             floor = max(floor, a * math.exp(-spec[1, k] * half) - (total - a))
     return floor
 
