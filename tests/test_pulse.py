@@ -222,7 +222,7 @@ def test_the_pruning_bounds_hold(n, zeta, window):
         end = min(width, window)
         state, maxima = np.empty((2, n)), np.empty((2, 2))
         pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, window,
-                    np.ones(2, dtype=bool), False, state, maxima)
+                    np.ones(2, dtype=bool), 0.0, state, maxima)
         tau = np.linspace(0.0, end, 4001)
         dense = np.empty((2, tau.size))
         series(spec, p, shape, width, impulse, eta0, etadot0, coef, tau, dense)

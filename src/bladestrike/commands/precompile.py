@@ -19,9 +19,9 @@ from ..model.rotating import rotating_solution
 from ..validation import IMPACT_MODELS
 
 #: What can be compiled: each impact model's strike batch, the sequence kernel (with the
-#: impact models that it follows), the time histories of a strike, and the spanwise
-#: outputs' station search.
-PARTS = IMPACT_MODELS + ("sequence", "series", "spanwise")
+#: impact models that it follows), the time histories of a strike, the spanwise
+#: outputs' station search, and the column sweeps of summary and report.
+PARTS = IMPACT_MODELS + ("sequence", "series", "spanwise", "summary")
 
 
 def _strike(model):
@@ -71,6 +71,17 @@ def _spanwise():
                 peaks=("moment",))
 
 
+def _summary():
+    import pandas as pd
+
+    from ..risk.scan import FrameSource, ScanSpec, scan
+
+    x = np.linspace(0.0, 1.0, 100)
+    scan(FrameSource(pd.DataFrame({"strike_id": np.arange(x.size), "a": x})),
+         ScanSpec(kinds={"a": "f"}, thresholds={"a": (0.5,)}, quantiles=(0.5,),
+                  curve_ranks=lambda n: np.arange(n), plotted=("a",)))
+
+
 def compile_kernels(parts=PARTS, progress=None):
     """Compile (or load from the cache) the kernels of ``parts``.
 
@@ -99,6 +110,8 @@ def compile_kernels(parts=PARTS, progress=None):
             _series()
         elif part == "spanwise":
             _spanwise()
+        elif part == "summary":
+            _summary()
         else:
             _strike(part)
         times[part] = time.perf_counter() - start

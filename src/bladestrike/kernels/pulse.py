@@ -34,7 +34,7 @@ period of the fastest of the modes and the pulse, and refined by golden-section 
 around the best sample (the free phase after it has the certified search of
 :mod:`bladestrike.kernels.peak`). A strike's window maximum is the larger of the two, so
 in a batch the pulse's is not searched where a bound shows the free phase's is larger
-(:func:`pulse_phase`'s ``prune``; the result is the same):
+(:func:`pulse_phase`'s ``free_end``; the result is the same):
 
 * during the pulse, |c . eta(t)| <= sum_k |c_k| (R0_k + |p_k| J min(T, 1 / omega_k)), with
   R0_k the envelope of mode k's free response from the state before it, since the impulse
@@ -170,7 +170,7 @@ def _free_floor(spec, c, state, span):
 
 
 @kernel
-def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, want, prune,
+def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, want, free_end,
                 state_out, maxima):
     """The pulse phase of one strike: the state at its end and the output maxima.
 
@@ -194,10 +194,11 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, wa
         End of the observation window [s]: a pulse longer than it is followed to there.
     want : ndarray of bool, shape (2,)
         The outputs whose maxima are asked for (the others' are left 0).
-    prune : bool
-        Leave a maximum 0 where the free response after the pulse, undisturbed to the
-        horizon, certainly exceeds it (module docstring): for a strike of a batch, not for a
-        sequence, whose next strike may come first.
+    free_end : float
+        Until when [s] the free response after the pulse runs undisturbed: a maximum it
+        certainly exceeds there is left 0 (module docstring). The horizon for a strike of a
+        batch; 0 (nothing pruned) for a sequence, whose next strike may come first. (A
+        time, not a flag: a literal True or False would compile a second signature.)
     state_out : ndarray, shape (2, n)
         Written: eta, eta' at the end of the pulse (or at the horizon).
     maxima : ndarray, shape (2, 2)
@@ -225,8 +226,9 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, wa
         c = coef[o]
         maxima[o, 0] = 0.0
         maxima[o, 1] = 0.0
-        if not want[o] or (prune and _phase_bound(spec, p, c, impulse, end, eta0, etadot0)
-                           < PRUNE_SHARE * _free_floor(spec, c, state_out, horizon - end)):
+        if not want[o] or (free_end > end and _phase_bound(spec, p, c, impulse, end, eta0,
+                                                           etadot0)
+                           < PRUNE_SHARE * _free_floor(spec, c, state_out, free_end - end)):
             continue
         best = -1.0
         tbest = 0.0
@@ -272,19 +274,19 @@ def pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, tau, out):
 
 @kernel
 def pulse_impact(pulse, spec, p, mass, restitution, relative, eta0, etadot0, coef, horizon,
-                 want, prune, after, maxima):
+                 want, free_end, after, maxima):
     """One soft-body strike of approach speed ``relative`` > 0 [m/s] from (eta0, eta0').
 
     ``pulse`` is a pulse parameter array (:mod:`bladestrike.kernels.layouts`); ``want``,
-    ``prune``, ``after`` and ``maxima`` as for :func:`pulse_phase`, which writes the last
-    two. Returns (the end of the pulse [s], the change of the particle's velocity [m/s],
+    ``free_end``, ``after`` and ``maxima`` as for :func:`pulse_phase`, which writes the
+    last two. Returns (the end of the pulse [s], the change of the particle's velocity [m/s],
     the impulse [N s]).
     """
     impulse = mass * (1.0 + restitution) * relative
     width = pulse_width(pulse[PULSE_DURATION], mass, pulse[PULSE_DENSITY], pulse[PULSE_ASPECT],
                         relative)
     end = pulse_phase(spec, p, int(pulse[PULSE_SHAPE]), width, impulse, eta0, etadot0, coef,
-                      horizon, want, prune, after, maxima)
+                      horizon, want, free_end, after, maxima)
     return end, (1.0 + restitution) * relative, impulse
 
 
@@ -307,7 +309,7 @@ def pulse_strikes(lo, hi, pulse, spec, coef, horizon, want, strikes, p, inverse_
         if relative > 0.0:
             end, dv, impulse = pulse_impact(
                 pulse, spec, p[i], strikes[STRIKE_MASS, i], strikes[STRIKE_RESTITUTION, i],
-                relative, before[i, 0], before[i, 1], coef, horizon, want, True, after[i],
+                relative, before[i, 0], before[i, 1], coef, horizon, want, horizon, after[i],
                 phase_max[i])
         finish_impact(out, i, strikes[STRIKE_VELOCITY, i] + dv, impulse, end)
 

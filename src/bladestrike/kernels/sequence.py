@@ -143,8 +143,6 @@ CHATTER = 1e-6
 #: it is given up as making no progress (and flagged truncated): each such event is an
 #: arrival or a graze, so a realization that makes progress has at most a few per strike.
 IDLE_EVENTS = 16
-#: Both outputs' maxima asked for of an impact phase (a sequence searches both).
-_BOTH = np.ones(2, dtype=np.bool_)
 #: Outcomes of a particle meeting the beam (:func:`_meet`): the point does not approach;
 #: the particle is at the contact cap and dropped; a contact.
 NO_APPROACH = 0
@@ -242,9 +240,12 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
         return end, dv, impulse, gap
     if code == CODE_PULSE:
         pulse = impact[IMPACT_PULSE_FIELDS:IMPACT_PULSE_FIELDS + PULSE_SIZE]
-        # Both maxima, not pruned: a later strike may cut the free phase short.
+        # Both maxima, not pruned (free_end 0): a later strike may cut the free phase short.
+        # (A new writable array, not a global: a read-only constant would compile the pulse
+        # kernels a second time.)
+        both = np.ones(2, dtype=np.bool_)
         end, dv, impulse = pulse_impact(pulse, spec, p, mass, restitution, relative, eta,
-                                        etadot, coef, horizon, _BOTH, False, after, maxima)
+                                        etadot, coef, horizon, both, 0.0, after, maxima)
         return end, dv, impulse, 0.0
     dv, impulse = restitution_impact(p, inverse_mass, mass, restitution, relative, after)
     return 0.0, dv, impulse, 0.0
