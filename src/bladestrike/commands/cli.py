@@ -290,7 +290,8 @@ def _add_compile(sub):
                        "(NUMBA_CACHE_DIR), for cluster images and CI")
     p.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS),
                    help="what to compile: impact models' strike kernels, the sequence kernel, "
-                   "the time histories (default: all)")
+                   "the time histories, the spanwise search, summary's column sweeps "
+                   "(default: all)")
     p.add_argument("--json", action="store_true", help="print seconds per part as JSON")
     p.set_defaults(func=_cmd_compile)
 
