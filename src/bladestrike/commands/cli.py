@@ -228,6 +228,13 @@ def _add_run(sub):
     p.set_defaults(func=_cmd_run)
 
 
+def _reader_scheduler_flag(p):
+    # summary's and report's --scheduler: the workers read the campaign's files.
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="read the campaign's files on a Dask cluster (same numbers): a "
+                        "scheduler address or local[:N]")
+
+
 def _add_summary(sub):
     p = sub.add_parser("summary", help="statistics and exceedance probabilities of a campaign")
     p.add_argument("dir", help="campaign directory written by `bladestrike run`")
@@ -236,9 +243,7 @@ def _add_summary(sub):
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--plot", default=None, metavar="FILE.png",
                    help="write histograms and exceedance curves to FILE.png")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="read the campaign's files on a Dask cluster (same numbers): a "
-                        "scheduler address or local[:N]")
+    _reader_scheduler_flag(p)
     p.set_defaults(func=_cmd_summary)
 
 
@@ -253,9 +258,7 @@ def _add_report(sub):
     p.add_argument("--sensitivity", action="append", default=[], metavar="FILE.json",
                    help="a result of `bladestrike sensitivity --json` to show; may be "
                         "repeated")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="read the campaign's files on a Dask cluster (same numbers): a "
-                        "scheduler address or local[:N]")
+    _reader_scheduler_flag(p)
     p.set_defaults(func=_cmd_report)
 
 
@@ -479,9 +482,11 @@ def _strike_setup(args):
             raise ValueError("one of --omega, --spin-up or --ramp is required"
                              + ("" if args.scene is None else
                                 f" (scene {args.scene} draws [rotor].omega at random)"))
+    from ..atomic import writable
+
     for name in ("series", "plot"):
         if getattr(args, name) is not None:
-            _check_writable(name, getattr(args, name))
+            writable(name, getattr(args, name))
 
 
 def _write_series(args, r):
@@ -528,18 +533,6 @@ def _strike_picture(r, s, path):
                  x=0.02, ha="left")
     fig.tight_layout(h_pad=1.8)
     save_png(fig, path)
-
-
-def _check_writable(name, path):
-    # ValueError naming ``name`` when the file ``path`` cannot be written (before anything
-    # is computed or written).
-    import os
-    from pathlib import Path
-
-    folder = Path(path).resolve().parent
-    if Path(path).is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
-        raise ValueError(f"--{name}: cannot write {path} (its directory must exist and be "
-                         f"writable)")
 
 
 def _cmd_profile_strike(args, profile):

@@ -74,12 +74,9 @@ def _check_paths(directory, out):
     if kind != "directory" or MANIFEST not in store.names():
         raise ValueError(f"dir {directory} is not a campaign directory (no {MANIFEST}; "
                          f"write one with `bladestrike run`)")
-    out = Path(out)
-    if out.is_dir():
-        raise ValueError(f"out {out} is a directory; give the HTML file's name")
-    if not out.parent.is_dir():
-        raise ValueError(f"out {out}: its directory {out.parent} does not exist")
-    return out
+    from ..atomic import writable
+
+    return writable("out", out)
 
 
 def campaign_report(directory, out, thresholds=(), sensitivity=(), scheduler=None):

@@ -502,7 +502,9 @@ def scan(source, spec, mapper=map):
     """
     parts = source.parts()
     columns = _read(spec, list(spec.kinds))
-    head = next(parts[0].batches(columns), None)
+    reader = parts[0].batches(columns)
+    head = next(reader, None)
+    reader.close()                        # its file closes now, not when collected
     shifts = {}
     for c, kind in spec.kinds.items():
         x = np.empty(0) if head is None else np.asarray(head[c], dtype=float)

@@ -178,9 +178,6 @@ def parse_model(table):
         modes = validation.mode_count(table.get("modes", validation.DEFAULT_MODES))
         direction = validation.choice("direction", table.get(
             "direction", validation.DEFAULT_DIRECTION), validation.DIRECTIONS)
-        peak_rtol = validation.peak_rtol(table.get("peak_rtol", validation.DEFAULT_PEAK_RTOL))
-        linear_limit = validation.linear_limit(
-            table.get("linear_limit", validation.DEFAULT_LINEAR_LIMIT))
         impact = ImpactModel(**{_IMPACT_KEYS[k]: v for k, v in table.items()
                                 if k in _IMPACT_KEYS})
         damping = validation.damping(table.get("damping", validation.DEFAULT_DAMPING), modes)
@@ -190,10 +187,12 @@ def parse_model(table):
         recontact = Recontact(table.get("recontact_angle", Recontact.angle),
                               table.get("max_contacts", Recontact.max_contacts)) \
             if follow else None
-        step_tol = validation.step_tol(table.get("step_tol", validation.DEFAULT_STEP_TOL))
-    return Model(modes=modes, direction=direction, impact=impact, peak_rtol=peak_rtol,
-                 linear_limit=linear_limit, damping=tuple(damping.tolist()),
-                 recontact=recontact, step_tol=step_tol)
+        # peak_rtol, linear_limit and step_tol are checked by Model (a StrikeOptions).
+        return Model(modes=modes, direction=direction, impact=impact,
+                     peak_rtol=table.get("peak_rtol", validation.DEFAULT_PEAK_RTOL),
+                     linear_limit=table.get("linear_limit", validation.DEFAULT_LINEAR_LIMIT),
+                     damping=tuple(damping.tolist()), recontact=recontact,
+                     step_tol=table.get("step_tol", validation.DEFAULT_STEP_TOL))
 
 
 @dataclass(frozen=True)
