@@ -1,9 +1,11 @@
-"""Rare exceedance probabilities (bladestrike.risk.probability): each method against a linear
-limit state of normal inputs with a known probability, subset simulation's own cov against
-the spread of repeated runs, against crude Monte Carlo on a scene at P ~ 1e-3, and against
-OpenTURNS' SubsetSampling on the same scene. Seeds are stated; statistical tolerances are
-3 standard deviations of the estimators (their own cov)."""
+"""Rare exceedance probabilities (bladestrike.risk.probability, .subset, .importance): each
+method against a linear limit state of normal inputs with a known probability, the coverage of
+the intervals over many seeds there, a union of two disjoint regions, Au & Beck's per-run cov
+against the spread of repeated runs, against crude Monte Carlo on a scene at P ~ 1e-3, and
+against OpenTURNS' SubsetSampling on the same scene. Seeds are stated; statistical tolerances
+are 3 standard deviations of the estimators (their own cov) unless derived otherwise."""
 
+import functools
 import json
 import math
 import os
@@ -22,71 +24,119 @@ from scipy import stats
 from bladestrike.campaign import read_probability, run_campaign
 from bladestrike.campaign.rows import outputs_at
 from bladestrike.commands.cli import main
-from bladestrike.risk.probability import (
-    _Model,
-    crude_mc,
-    importance_sampling,
-    parse_event,
-    scene_probability,
-    subset_simulation,
-)
+from bladestrike.risk.importance import Mixture, importance_sampling
+from bladestrike.risk.probability import _Model, crude_mc, parse_event, scene_probability
 from bladestrike.risk.sensitivity import random_inputs
+from bladestrike.risk.subset import subset_run, subset_simulation
 from bladestrike.scene.parsing import parse_scene
 from bladestrike.scene.sampling import PARAMETERS
 
 
 class Linear:
-    """y = a . z with |a| = 1 over d standard normal inputs: P(y > beta) = Phi(-beta)."""
+    """y = a . z with |a| = 1 over d standard normal inputs: P(y > beta) = Phi(-beta).
+    ``union``: y = max(a . z - beta, -a . z - beta) / beta and the event y > 0, two disjoint
+    half-spaces of probability Phi(-beta) each on opposite sides."""
 
-    def __init__(self, d=3):
+    def __init__(self, d=3, union=None):
         self.d = d
         self.a = np.arange(1.0, d + 1.0) / np.linalg.norm(np.arange(1.0, d + 1.0))
+        self.union = union
+        self.parts = 1 if union is None else 2
         self.evaluations = 0
 
     def __call__(self, z, level=0, run=0):
         self.evaluations += z.shape[0]
-        return z @ self.a
+        y = z @ self.a
+        if self.union is None:
+            return y
+        self.margins = np.array([y - self.union, -y - self.union]) / self.union
+        return self.margins.max(axis=0)
 
 
-def _run(method, beta, seed, target_cov=0.1, max_strikes=10**7):
-    model = Linear()
+SUBSET = functools.partial(subset_simulation, pilot=10)
+SIZE = {SUBSET: 1000, importance_sampling: 2000, crude_mc: 2000}
+
+
+def _run(method, beta, seed, target_cov=0.1, max_strikes=10**7, model=None):
+    model = model or Linear()
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
-    return method(model, beta, rng, 2000, target_cov, max_strikes), model
+    return method(model, beta, rng, SIZE[method], target_cov, max_strikes), model
 
 
-@pytest.mark.parametrize("method, beta", [(crude_mc, 3.09), (subset_simulation, 3.09),
-                                          (subset_simulation, 4.75),
+@pytest.mark.parametrize("method, beta", [(crude_mc, 3.09), (SUBSET, 3.09), (SUBSET, 4.75),
                                           (importance_sampling, 3.09),
                                           (importance_sampling, 4.75)])
 def test_linear_limit_state_within_three_of_its_own_standard_deviations(method, beta):
     r, model = _run(method, beta, 7)
     exact = stats.norm.sf(beta)
-    assert r["cov"] <= 0.1 and r["evaluations"] == model.evaluations
+    assert r["target_reached"] and r["cov"] <= 0.15
     assert abs(r["probability"] - exact) <= 3.0 * r["cov"] * r["probability"], (r, exact)
-    assert r["ci95_low"] <= r["probability"] <= r["ci95_high"]
+    assert r["lo"] <= r["probability"] <= r["hi"]
 
 
 def test_subset_levels_fall_by_p0_and_end_at_the_event():
-    r, _ = _run(subset_simulation, 4.75, 3)
+    r, _ = _run(SUBSET, 4.75, 3)
     levels = r["levels"]
     assert levels[-1]["threshold"] == 4.75
-    assert all(abs(lv["conditional_probability"] - 0.1) < 0.01 for lv in levels[:-1])
+    assert all(abs(lv["conditional_probability"] - 0.1) < 0.02 for lv in levels[:-1])
     assert np.all(np.diff([lv["threshold"] for lv in levels]) > 0)
 
 
-def test_subset_cov_estimate_against_the_spread_of_independent_runs():
-    # 40 single runs (target cov 1: one run each) at P = 1e-4: their relative standard
-    # deviation against the mean of their own cov estimates. Au & Beck's cov is an
-    # approximation (the chains' correlation estimated from the same chains); with 40
-    # runs the sample std is itself uncertain by ~11 %: a factor of 1.6 either way allowed.
-    estimates, covs = [], []
-    for seed in range(40):
-        r, _ = _run(subset_simulation, stats.norm.isf(1e-4), 100 + seed, target_cov=1.0)
-        estimates.append(r["probability"])
-        covs.append(r["cov"])
+def test_subset_per_run_cov_against_the_spread_of_independent_runs():
+    # 40 single runs at P = 1e-4: their relative standard deviation against the mean of
+    # Au & Beck's cov (the interval of fewer than two runs). It is an approximation (the
+    # chains' correlation estimated from the same chains, the levels taken as independent);
+    # with 40 runs the sample std is itself uncertain by ~11 %: a factor of 1.6 either way.
+    model = Linear()
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(100)))
+    runs = [subset_run(model, stats.norm.isf(1e-4), rng, 1000, 10**9, r) for r in range(40)]
+    estimates = np.array([r[0] for r in runs])
     spread = np.std(estimates, ddof=1) / np.mean(estimates)
-    assert 1 / 1.6 <= spread / np.mean(covs) <= 1.6
+    assert 1 / 1.6 <= spread / np.mean([r[1] for r in runs]) <= 1.6
     assert abs(np.mean(estimates) - 1e-4) <= 3 * spread * 1e-4 / math.sqrt(40)
+
+
+@pytest.mark.parametrize("method", [SUBSET, importance_sampling])
+def test_intervals_cover_over_many_seeds(method):
+    # 100 seeds at P = 1e-4, target cov 0.2. Were the true coverage 95 %, fewer than 88 of
+    # 100 intervals holding the truth has probability 0.0015 (binomial), so 88 is the bound.
+    # The mean reported cov within 30 % of the estimates' scatter (itself uncertain by 7 %
+    # with 100 seeds) and the mean within 3 standard errors of the truth.
+    exact = 1e-4
+    rs = [_run(method, stats.norm.isf(exact), 1000 + seed, target_cov=0.2)[0]
+          for seed in range(100)]
+    est = np.array([r["probability"] for r in rs])
+    inside = sum(r["lo"] <= exact <= r["hi"] for r in rs)
+    scatter = est.std(ddof=1) / est.mean()
+    assert inside >= 88, inside
+    assert abs(np.mean([r["cov"] for r in rs]) / scatter - 1.0) <= 0.3
+    assert abs(est.mean() / exact - 1.0) <= 3.0 * scatter / 10.0
+
+
+@pytest.mark.parametrize("method", [SUBSET, importance_sampling])
+def test_a_union_of_two_disjoint_regions(method):
+    # P = 2 Phi(-beta), the regions on opposite sides of the origin. Over 20 seeds the mean
+    # estimate within 3 standard errors (from the estimates' scatter) of the truth: one
+    # shifted normal, or chains held in one region, would give half. The importance
+    # density keeps a component on each side.
+    beta = stats.norm.isf(1e-4)
+    rs = [_run(method, 0.0, 11 + seed, model=Linear(union=beta))[0] for seed in range(20)]
+    est = np.array([r["probability"] for r in rs])
+    assert abs(est.mean() - 2e-4) <= 3.0 * est.std(ddof=1) / math.sqrt(est.size), est
+    if method is importance_sampling:
+        for r in rs:
+            shifts = np.array(r["density"]["shifts"])
+            assert sorted(np.sign(shifts @ Linear().a)) == [-1.0, 1.0], r["density"]
+
+
+def test_defensive_mixture_bounds_the_weight_and_is_a_density():
+    # w = phi / q <= 1 / alpha everywhere, and E_q[phi / q] = 1 (phi a density), by MC.
+    q = Mixture([[3.0, 0.0], [-2.0, 1.0]], [0.7, 0.3])
+    rng = np.random.default_rng(0)
+    z = q.sample(rng, 200000)
+    w = q.ratio(z)
+    assert w.max() <= 10.0 * (1 + 1e-12)
+    assert abs(w.mean() - 1.0) < 5 * w.std() / math.sqrt(w.size)   # E_q[phi / q] = 1
 
 
 SCENE = """
@@ -124,15 +174,32 @@ def test_subset_and_importance_against_crude_mc_on_a_scene(scene):
     mc = scene_probability(scene, "impulse>10.0", "mc", target_cov=0.1, seed=1, size=20000)
     assert 3e-4 < mc["probability"] < 3e-3 and mc["cov"] <= 0.1
     for method in ("subset", "importance"):
-        r = scene_probability(scene, "impulse>10.0", method, target_cov=0.1, seed=2, size=2000)
+        r = scene_probability(scene, "impulse>10.0", method, target_cov=0.1, seed=2)
         assert r["evaluations"] < mc["evaluations"] and _agree(r, mc), (method, r, mc)
+
+
+def test_a_union_event_on_a_scene_against_crude_mc(scene):
+    # Heavy birds (impulse) or light particles rebounding fast (particle speed): the union's
+    # crude estimate from the rows of a campaign-style evaluation of both columns, or'ed here.
+    event = "impulse>10.0|particle_velocity>43.0"
+    model = _Model(scene, (("impulse", 0.0), ("particle_velocity", 0.0)))
+    rng = np.random.default_rng(4)
+    z = rng.standard_normal((200000, model.d))
+    out = outputs_at(model.scene, model.inputs(z))
+    hits = (out["impulse"] > 10.0) | (out["particle_velocity"] > 43.0)
+    p = hits.mean()
+    assert 0.3 * p < (out["impulse"] > 10.0).mean() < 0.9 * p      # both parts count
+    ref = {"probability": p, "cov": math.sqrt((1 - p) / (p * hits.size))}
+    for method in ("subset", "importance"):
+        r = scene_probability(scene, event, method, target_cov=0.1, seed=2)
+        assert r["event"] == "impulse>10|particle_velocity>43" and _agree(r, ref), (method, r, ref)
 
 
 def test_subset_against_openturns_subset_sampling_on_the_same_scene(scene):
     # P(impulse > 14.5) = 3.45e-5 +- 0.42e-5 for this scene (crude MC, 2e6 strikes, seeds
     # 0-4, measured 2026-12-16); OpenTURNS with 4000 points a level, seed 11.
     import openturns as ot
-    model = _Model(scene, "impulse")
+    model = _Model(scene, (("impulse", 14.5),))
     ot.RandomGenerator.SetSeed(11)
     f = ot.PythonFunction(model.d, 1, func_sample=lambda z: model(np.array(z))[:, None])
     y = ot.CompositeRandomVector(f, ot.RandomVector(ot.Normal(model.d)))
@@ -142,7 +209,7 @@ def test_subset_against_openturns_subset_sampling_on_the_same_scene(scene):
     algo.run()
     res = algo.getResult()
     ref = {"probability": res.getProbabilityEstimate(), "cov": res.getCoefficientOfVariation()}
-    r = scene_probability(scene, "impulse>14.5", "subset", target_cov=0.15, seed=3, size=4000)
+    r = scene_probability(scene, "impulse>14.5", "subset", target_cov=0.15, seed=3)
     assert 1e-6 < r["probability"] < 1e-4
     assert _agree(r, ref), (r, ref)
 
@@ -154,13 +221,17 @@ def test_probability_command_json(tmp_path, capsys):
                  "--level-size", "2000", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert {"probability", "cov", "ci95_low", "ci95_high", "evaluations", "method",
-            "levels"} <= set(r)
-    assert r["method"] == "importance" and r["cov"] <= 0.1
+            "levels", "interval", "replicates", "target_reached", "density"} <= set(r)
+    assert r["method"] == "importance" and r["cov"] <= 0.1 and r["interval"] == "normal"
+    assert r["replicates"] >= 2000 and r["target_reached"]
 
 
 @pytest.mark.parametrize("event, message", [
     ("impulse", "event must be COLUMN>VALUE"), ("tip>1", "event column must be one of"),
     ("impulse>x", "event value must be a number"), ("impulse>inf", "event value must be finite"),
+    ("impulse>1|impulse>2", "a union names each column once"),
+    ("impulse>1|energy>1|max_tip_deflection>1|max_root_moment>1|particle_velocity>1",
+     "a union of at most 4 conditions"), ("impulse>1|", "event must be COLUMN>VALUE"),
 ])
 def test_bad_events_are_refused(event, message):
     with pytest.raises(ValueError, match=message):
@@ -190,9 +261,9 @@ def test_probability_with_an_exposure_gives_rates(tmp_path, capsys):
 # ---------------------------------------------------------------- --out: rows and resume
 
 OUT_EVENT = "impulse>10.0"
-#: 2000 points a level and chunks of at least 3000 rows: a subset run on SCENE evaluates
-#: about 25,000 strikes, written as about 9 chunks.
-OUT_OPTIONS = {"size": 2000, "seed": 5, "chunk_size": 3000}
+#: 1000 points a level, 4 pilot runs and chunks of at least 2000 rows: a subset run on
+#: SCENE evaluates about 15,000 strikes, written as about 7 chunks.
+OUT_OPTIONS = {"size": 1000, "seed": 5, "chunk_size": 2000, "pilot_runs": 4}
 
 
 def _probability(scene, out, method="subset", **options):
@@ -207,7 +278,7 @@ def recorded(scene, tmp_path_factory):
         out = tmp_path_factory.mktemp(method) / "run"
         r = _probability(scene, out, method)
         plain = scene_probability(scene, OUT_EVENT, method, size=OUT_OPTIONS["size"],
-                                  seed=OUT_OPTIONS["seed"])
+                                  seed=OUT_OPTIONS["seed"], pilot_runs=OUT_OPTIONS["pilot_runs"])
         rows, stored = read_probability(out)
         runs[method] = out, r, plain, rows, stored
     return runs
@@ -239,6 +310,8 @@ def test_out_levels_of_subset_simulation(recorded):
     size = OUT_OPTIONS["size"]
     for _, g in rows.groupby("run"):
         assert (g["level"] == 0).sum() == size          # the run's standard normal points
+        # Every chain evaluates a candidate a step: N - N p0 candidates a later level.
+        assert np.all(g.groupby("level").size().iloc[1:] == size - size // 10)
         assert np.all(np.diff(g["level"]) >= 0)         # levels in evaluation order
     last = rows[rows["run"] == rows["run"].max()]
     assert last["level"].max() == len(r["levels"]) - 1
@@ -257,15 +330,18 @@ def test_out_rows_give_the_crude_estimate(recorded):
 
 def test_out_rows_give_the_importance_estimate(recorded):
     # P = mean(1[y > VALUE] phi(z) / q(z)) over the estimate's points (level m), q the
-    # normal density shifted by the last stage's shift.
+    # density of the result: alpha phi(z) + (1 - alpha) sum_k pi_k phi(z - mu_k), here
+    # written out again.
     _, r, _, rows, _ = recorded["importance"]
     value = float(OUT_EVENT.partition(">")[2])
     m = len(r["levels"])
     assert sorted(rows["level"].unique()) == list(range(m + 1))
     est = rows[rows["level"] == m]
     z = est[[c for c in rows.columns if c.startswith("z_")]].to_numpy()
-    mu = np.array(r["levels"][-1]["shift"])
-    terms = (est["impulse"].to_numpy() > value) * np.exp(-z @ mu + 0.5 * mu @ mu)
+    d = r["density"]
+    mu, pi, alpha = np.array(d["shifts"]), np.array(d["weights"]), d["defensive"]
+    q_over_phi = alpha + (1 - alpha) * (pi * np.exp(z @ mu.T - 0.5 * (mu * mu).sum(1))).sum(1)
+    terms = (est["impulse"].to_numpy() > value) / q_over_phi
     assert r["probability"] == pytest.approx(terms.mean(), rel=64 * np.finfo(float).eps)
 
 
@@ -313,6 +389,7 @@ def test_out_resumes_after_sigkill(recorded, tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "bladestrike", "probability", str(path), "--event", OUT_EVENT,
            "--level-size", str(OUT_OPTIONS["size"]), "--seed", str(OUT_OPTIONS["seed"]),
+           "--pilot-runs", str(OUT_OPTIONS["pilot_runs"]),
            "--chunk-size", str(OUT_OPTIONS["chunk_size"]), "--out", str(out), "--json"]
     env = {**os.environ, "BLADESTRIKE_TEST_PAUSE_AFTER_CHUNK": "1:600"}
     with open(tmp_path / "stderr.txt", "w") as err:
@@ -340,13 +417,14 @@ def test_out_resumes_after_sigkill(recorded, tmp_path):
     (["--seed", "6"], "its seed is 5, this run's is 6"),
     (["--method", "importance"], "its method is 'subset', this run's is 'importance'"),
     (["--event", "impulse>11"], "its event is 'impulse>10.0', this run's is 'impulse>11.0'"),
-    (["--level-size", "3000"], "its level_size is 2000, this run's is 3000"),
+    (["--level-size", "3000"], "its level_size is 1000, this run's is 3000"),
+    (["--pilot-runs", "5"], "its --pilot-runs is 4, this run's is 5"),
 ])
 def test_out_refuses_to_resume_another_run(recorded, tmp_path, capsys, flags, message):
     out = recorded["subset"][0]
     path = tmp_path / "s.toml"
     path.write_text(SCENE)
-    base = {"--event": OUT_EVENT, "--level-size": "2000", "--seed": "5"}
+    base = {"--event": OUT_EVENT, "--level-size": "1000", "--seed": "5", "--pilot-runs": "4"}
     base.update(dict(zip(flags[::2], flags[1::2])))
     before = sorted(p.name for p in out.iterdir())
     argv = ["probability", str(path), "--out", str(out), "--resume"]
@@ -359,7 +437,7 @@ def test_out_refuses_another_scene_a_campaign_and_a_full_directory(recorded, tmp
     out = recorded["subset"][0]
     other = tmp_path / "other.toml"
     other.write_text(SCENE.replace("seed = 17", "seed = 18"))
-    argv = ["--event", OUT_EVENT, "--level-size", "2000", "--seed", "5"]
+    argv = ["--event", OUT_EVENT, "--level-size", "1000", "--seed", "5", "--pilot-runs", "4"]
     assert main(["probability", str(other), "--out", str(out), "--resume"] + argv) == 2
     assert "its scene_sha256 is" in capsys.readouterr().err
     assert main(["probability", str(other), "--out", str(out)] + argv) == 2

@@ -141,6 +141,38 @@ def test_report_tables_are_the_summary_json(campaigns, tmp_path, capsys, sampler
     assert f'sampler = "{sampler}"' in scene and html.escape(scene) in page.read_text()
 
 
+def test_report_shows_probability_results_with_their_interval_kind(campaigns, tmp_path,
+                                                                    capsys):
+    # Two results of `bladestrike probability --json` on the campaign's scene: the table
+    # holds each one's numbers exactly, its interval kind and replicates.
+    root, dirs, _ = campaigns
+    scene = tmp_path / "s.toml"
+    scene.write_text(SCENE.format(count=10, sampler="random"))
+    files = []
+    for method in ("subset", "importance"):
+        assert main(["probability", str(scene), "--event", "impulse>10", "--method", method,
+                     "--target-cov", "0.3", "--json"]) == 0
+        files.append(tmp_path / f"{method}.json")
+        files[-1].write_text(capsys.readouterr().out)
+    page, parsed = _report(tmp_path, dirs["random"],
+                           *[x for f in files for x in ("--probability", str(f))])
+    rows = parsed.tables["probability"][1:]
+    for row, f in zip(rows, files, strict=True):
+        r = json.loads(f.read_text())
+        assert [c[0] for c in row[:2]] == [r["event"], r["method"]]
+        assert [float(c[1]) for c in row[2:6]] == [r[k] for k in ("probability", "cov",
+                                                                  "ci95_low", "ci95_high")]
+        assert row[6][0] == r["interval"] and int(row[7][1]) == r["replicates"]
+    assert [r[6][0] for r in rows] == ["replicate-t", "normal"]
+    assert "Stein" in page.read_text()
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"probability": 1e-3}')
+    assert main(["report", str(dirs["random"]), "--out", str(tmp_path / "x.html"),
+                 "--probability", str(bad)]) == 2
+    assert "--probability" in capsys.readouterr().err
+    assert not (tmp_path / "x.html").exists()
+
+
 def test_report_is_one_self_contained_file(campaigns, tmp_path):
     root, dirs, _ = campaigns
     page, parsed = _report(tmp_path, dirs["random"], "--sensitivity", str(root / "sens.json"))

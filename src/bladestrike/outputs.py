@@ -186,7 +186,8 @@ PROBABILITY_COLUMNS = {c.name: c for c in (
            "evaluation number within the run, in the order the method evaluated the strikes",
            input=True),
     Column("run", "int64", "1",
-           "subset: the independent subset-simulation run (0, 1, ...); importance, mc: 0",
+           "subset: the independent subset-simulation run (0, 1, ...; of a union of K "
+           "conditions, replicate r's intersection t is run r (2^K - 1) + t); importance, mc: 0",
            input=True),
     Column("level", "int64", "1",
            "subset: the level (0: the run's standard normal points; j >= 1: Markov-chain "

@@ -11,8 +11,9 @@ campaign's; pyarrow and pandas ignore ``_`` files):
     _SUCCESS              written last
 
 A row is one evaluated strike, its columns :data:`bladestrike.outputs.PROBABILITY_COLUMNS`
-and the event's output column. A chunk holds whole batches of the method (the points of
-one call of the model), at least ``chunk_size`` rows but the last; it is written
+and the event's output columns (one per condition of a union). A chunk holds whole batches
+of the method (the points of one call of the model), at least ``chunk_size`` rows but the
+last; it is written
 atomically by :func:`bladestrike.campaign.parquet.write_chunk`, so a chunk under its
 final name is whole, and chunks are written in order.
 
@@ -41,7 +42,7 @@ MANIFEST = "_probability.json"
 RESULT = "_result.json"
 
 
-def _schema(scene, names, column, identity):
+def _schema(scene, names, columns, identity):
     import pyarrow as pa
 
     fixed = [c for c in PROBABILITY_COLUMNS
@@ -49,7 +50,7 @@ def _schema(scene, names, column, identity):
     meta = {"bladestrike.version": __version__, "bladestrike.scene": scene.text,
             **{f"bladestrike.{k}": str(v) for k, v in identity.items()}}
     return pa.schema(arrow_fields(PROBABILITY_COLUMNS, fixed)
-                     + arrow_fields(COLUMNS, (column,)), metadata=meta)
+                     + arrow_fields(COLUMNS, columns), metadata=meta)
 
 
 class Evaluations:
@@ -62,11 +63,11 @@ class Evaluations:
     scene : Scene
     names : sequence of str
         The scene's random inputs, in the order of the points' coordinates.
-    column : str
-        The event's output column.
+    columns : tuple of str
+        The event's output columns.
     identity : dict
         What the run computes: ``event``, ``method``, ``seed``, ``target_cov``,
-        ``max_strikes``, ``level_size`` (a resume needs them all equal).
+        ``max_strikes``, ``level_size``, ``pilot_runs`` (a resume needs them all equal).
     resume : bool
         Continue the run in ``out`` (else ``out`` must be missing or empty).
     chunk_size : int, optional
@@ -74,21 +75,21 @@ class Evaluations:
         run's on resume), in [1, 10^12].
     """
 
-    def __init__(self, out, scene, names, column, identity, resume=False, chunk_size=None):
+    def __init__(self, out, scene, names, columns, identity, resume=False, chunk_size=None):
         from ..scene.parsing import strike_count
 
         self.store = Store(out)
-        self.names, self.column = tuple(names), column
+        self.names, self.columns = tuple(names), tuple(columns)
         manifest = {"scene_sha256": scene.digest, **identity}
         old = existing_manifest(self.store, resume, MANIFEST, "probability run")
         if chunk_size is None:
             chunk_size = old["chunk_size"] if old else DEFAULT_CHUNK
         self.chunk_size = strike_count("chunk_size", chunk_size)
-        self.schema = _schema(scene, self.names, column, identity)
+        self.schema = _schema(scene, self.names, self.columns, identity)
         manifest.update(chunk_size=self.chunk_size, columns=self.schema.names,
                         version=__version__)
         check_same_run(out, old, manifest, "the same scene, event, method, seed, target cov, "
-                       "most strikes, level size and chunk size")
+                       "most strikes, level size, pilot runs and chunk size")
         self.manifest = begin_run(self.store, old, manifest, MANIFEST)
         # Stored chunks: the whole ones from part-000000 on, up to the first missing one.
         self._stored = 0
@@ -101,9 +102,10 @@ class Evaluations:
         self.rows = 0
 
     def __call__(self, z, inputs, level, run, compute):
-        """The event column's values at the points ``z`` (N, d) with physical ``inputs``
-        (one array (N,) per parameter): read back while stored rows remain, else
-        ``compute()`` and kept for the next chunk. ``level`` and ``run`` label the rows."""
+        """The event columns' values, {column: array (N,)}, at the points ``z`` (N, d) with
+        physical ``inputs`` (one array (N,) per parameter): read back while stored rows
+        remain, else ``compute()`` (that dict) and kept for the next chunk. ``level`` and
+        ``run`` label the rows."""
         n = z.shape[0]
         cols = {"strike_id": np.arange(self.rows, self.rows + n, dtype=np.int64),
                 "run": np.full(n, run, dtype=np.int64),
@@ -112,12 +114,12 @@ class Evaluations:
         self.rows += n
         if self._chunk < self._stored:
             return self._read_back(cols, n)
-        cols[self.column] = compute()
+        cols.update(compute())
         self._buffer.append(cols)
         self._buffered += n
         if self._buffered >= self.chunk_size:
             self._flush()
-        return cols[self.column]
+        return {c: cols[c] for c in self.columns}
 
     def _read_back(self, cols, n):
         if self._replay is None:
@@ -134,7 +136,7 @@ class Evaluations:
         if stop == stored["strike_id"].size:
             self._chunk += 1
             self._replay = None
-        return stored[self.column][start:stop]
+        return {c: stored[c][start:stop] for c in self.columns}
 
     def _flush(self):
         import pyarrow as pa
@@ -174,7 +176,7 @@ def read_probability(out):
     rows : pandas.DataFrame
         One row per evaluated strike, by ``strike_id`` (evaluation order): the columns of
         :data:`bladestrike.outputs.PROBABILITY_COLUMNS` (``z_NAME`` for the random inputs)
-        and the event's output column.
+        and the event's output columns.
     result : dict or None
         The probability JSON, or None while the run is unfinished.
     """

@@ -258,6 +258,9 @@ def _add_report(sub):
     p.add_argument("--sensitivity", action="append", default=[], metavar="FILE.json",
                    help="a result of `bladestrike sensitivity --json` to show; may be "
                         "repeated")
+    p.add_argument("--probability", action="append", default=[], metavar="FILE.json",
+                   help="a result of `bladestrike probability --json` (or the _result.json "
+                        "of its --out directory) to show; may be repeated")
     _reader_scheduler_flag(p)
     p.set_defaults(func=_cmd_report)
 
@@ -660,7 +663,8 @@ def _cmd_summary(args):
 def _cmd_report(args):
     from ..risk.report import campaign_report
 
-    r = campaign_report(args.dir, args.out, args.threshold, args.sensitivity, args.scheduler)
+    r = campaign_report(args.dir, args.out, args.threshold, args.sensitivity, args.scheduler,
+                        args.probability)
     print(f"wrote {r['path']} ({r['bytes'] / 1024:,.0f} KiB, {r['seconds']:.2f} s)")
 
 
@@ -700,6 +704,7 @@ def _add_probability(sub):
         DEFAULT_LEVEL_SIZE,
         DEFAULT_MAX_STRIKES,
         DEFAULT_METHOD,
+        DEFAULT_PILOT_RUNS,
         DEFAULT_TARGET_COV,
         METHODS,
     )
@@ -708,7 +713,8 @@ def _add_probability(sub):
                                            "value: subset simulation, importance sampling, MC")
     p.add_argument("scene", help="scene file (TOML) without [flock]")
     p.add_argument("--event", required=True, metavar="COLUMN>VALUE",
-                   help="the exceedance, e.g. \"max_root_moment>5e4\"")
+                   help="the exceedance, e.g. \"max_root_moment>5e4\"; conditions joined "
+                        "by | are their union")
     p.add_argument("--method", default=DEFAULT_METHOD, choices=METHODS,
                    help=f"estimator (default {DEFAULT_METHOD})")
     p.add_argument("--target-cov", type=float, default=DEFAULT_TARGET_COV, metavar="C",
@@ -716,9 +722,14 @@ def _add_probability(sub):
     p.add_argument("--max-strikes", type=int, default=DEFAULT_MAX_STRIKES, metavar="N",
                    help=f"most strikes evaluated (default {DEFAULT_MAX_STRIKES:,})")
     p.add_argument("--seed", type=int, default=None, help="seed (default: the scene's)")
-    p.add_argument("--level-size", dest="size", type=int, default=DEFAULT_LEVEL_SIZE,
-                   metavar="N", help=f"points per subset level, importance stage or batch "
-                                     f"(default {DEFAULT_LEVEL_SIZE:,})")
+    sizes = ", ".join(f"{k} {v:,}" for k, v in DEFAULT_LEVEL_SIZE.items())
+    p.add_argument("--level-size", dest="size", type=int, default=None, metavar="N",
+                   help=f"points per subset level, importance stage or batch, crude batch "
+                        f"(default {sizes})")
+    p.add_argument("--pilot-runs", type=int, default=DEFAULT_PILOT_RUNS, metavar="R",
+                   help=f"subset: independent runs that fix how many runs the target cov "
+                        f"needs, and the interval's degrees of freedom + 1 (default "
+                        f"{DEFAULT_PILOT_RUNS})")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="write every evaluated strike, with its level, to this directory "
                         "(Parquet chunks), and the result")
@@ -738,7 +749,7 @@ def _cmd_probability(args):
 
     r = scene_probability(load_scene(args.scene), args.event, args.method, args.target_cov,
                           args.max_strikes, args.seed, args.size, args.out, args.resume,
-                          args.chunk_size)
+                          args.chunk_size, args.pilot_runs)
     print(json.dumps(r) if args.json else format_probability(r))
 
 

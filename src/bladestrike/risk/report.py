@@ -8,10 +8,12 @@ thresholds' exceedance probabilities with their intervals and rates, the flagged
 of boolean columns); the figure of :func:`bladestrike.risk.figures.campaign_figure`
 (histograms, exceedance curves on log axes with their 95 % bands); and, for each
 sensitivity result given (the JSON of ``bladestrike sensitivity --json``), its table and
-bars. Pictures are inline PNGs (``data:`` URIs) and the style is inline: the page loads
-nothing from anywhere. Every number of a table is also in its cell's ``data-value``
-attribute at full precision (Python's repr of the float), so that a program reads back
-exactly what the summary computed.
+bars; and for each rare-exceedance result given (the JSON of ``bladestrike probability
+--json``, or the ``_result.json`` of its ``--out`` directory), its estimate, interval, the
+interval's kind and the independent replicates behind it. Pictures are inline PNGs
+(``data:`` URIs) and the style is inline: the page loads nothing from anywhere. Every number
+of a table is also in its cell's ``data-value`` attribute at full precision (Python's repr of
+the float), so that a program reads back exactly what the summary computed.
 """
 
 import html
@@ -42,15 +44,20 @@ img { max-width: 100%; } .warning { background: #fff3cd; border: 1px solid #e0c0
 SENSITIVITY_INDEX_KEYS = ("first_order", "first_order_ci", "total", "total_ci")
 
 
+def _read_json(what, path):
+    # The JSON object in a file; ValueError naming ``what`` where it cannot be read.
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise ValueError(f"{what} {path}: cannot read it: {exc.strerror}") from None
+    except ValueError as exc:
+        raise ValueError(f"{what} {path}: not JSON ({exc})") from None
+
+
 def load_sensitivity(path):
     """A sensitivity result (the JSON of ``bladestrike sensitivity --json``) from a file,
     checked for the keys the report reads; ValueError naming ``sensitivity`` otherwise."""
-    try:
-        s = json.loads(Path(path).read_text())
-    except OSError as exc:
-        raise ValueError(f"sensitivity {path}: cannot read it: {exc.strerror}") from None
-    except ValueError as exc:
-        raise ValueError(f"sensitivity {path}: not JSON ({exc})") from None
+    s = _read_json("sensitivity", path)
     ok = (isinstance(s, dict) and s.get("output") in OUTPUT_COLUMNS
           and isinstance(s.get("evaluations"), int) and isinstance(s.get("inputs"), dict)
           and s["inputs"] and all(isinstance(v, dict) and all(k in v for k in
@@ -61,6 +68,25 @@ def load_sensitivity(path):
                          f"--json` (keys output, evaluations, inputs with "
                          f"{', '.join(SENSITIVITY_INDEX_KEYS)})")
     return s
+
+
+#: Keys of a probability result (``bladestrike probability --json``) the page reads.
+PROBABILITY_KEYS = ("event", "method", "probability", "cov", "ci95_low", "ci95_high",
+                    "interval", "replicates", "evaluations", "target_reached")
+
+
+def load_probability(path):
+    """A rare-exceedance result (the JSON of ``bladestrike probability --json``) from a file,
+    checked for the keys the report reads; ValueError naming ``probability`` otherwise."""
+    from .probability import INTERVALS
+
+    r = _read_json("probability", path)
+    if not (isinstance(r, dict) and all(k in r for k in PROBABILITY_KEYS)
+            and r["interval"] in INTERVALS):
+        raise ValueError(f"probability {path}: not the JSON of `bladestrike probability "
+                         f"--json` (keys {', '.join(PROBABILITY_KEYS)}; written by this "
+                         f"version)")
+    return r
 
 
 def _check_paths(directory, out):
@@ -79,7 +105,8 @@ def _check_paths(directory, out):
     return writable("out", out)
 
 
-def campaign_report(directory, out, thresholds=(), sensitivity=(), scheduler=None):
+def campaign_report(directory, out, thresholds=(), sensitivity=(), scheduler=None,
+                    probability=()):
     """Write the report of a campaign directory as one self-contained HTML file.
 
     Parameters
@@ -95,6 +122,8 @@ def campaign_report(directory, out, thresholds=(), sensitivity=(), scheduler=Non
     scheduler : str, optional
         A Dask scheduler address whose workers read the campaign
         (:mod:`bladestrike.risk.cluster`); the same page.
+    probability : sequence of path
+        Files holding rare-exceedance results (``bladestrike probability --json``).
 
     Returns
     -------
@@ -109,10 +138,12 @@ def campaign_report(directory, out, thresholds=(), sensitivity=(), scheduler=Non
     t0 = time.perf_counter()
     out = _check_paths(directory, out)
     results = [load_sensitivity(p) for p in sensitivity]
+    rare = [load_probability(p) for p in probability]
     with mapper_for(scheduler) as mapper:
         stats, parsed, summary = load_summary(directory, thresholds, figure=True,
                                               mapper=mapper)
-    page = render(directory, summary, campaign_provenance(directory), stats, parsed, results)
+    page = render(directory, summary, campaign_provenance(directory), stats, parsed, results,
+                  rare)
     with atomic_path(out) as tmp:
         tmp.write_text(page, encoding="utf-8")
     return {"path": str(out), "bytes": len(page.encode()),
@@ -223,11 +254,29 @@ def _sensitivity_section(i, r):
             f'src="data:image/png;base64,{png_base64(sensitivity_figure(r))}">']
 
 
-def render(directory, s, prov, stats, thresholds, sensitivity=()):
+def _probability_section(rare):
+    from .probability import INTERVALS
+
+    rows = [[f"<td>{html.escape(r['event'])}</td>", r["method"], r["probability"], r["cov"],
+             r["ci95_low"], r["ci95_high"], r["interval"], r["replicates"],
+             r.get("pilot_replicates", "-"), r["evaluations"],
+             "yes" if r["target_reached"] else "no"] for r in rare]
+    kinds = sorted({r["interval"] for r in rare})
+    return ["<h2>Rare exceedances (bladestrike probability)</h2>",
+            _table("probability", ["event", "method", "probability", "cov", "ci95 low",
+                                   "ci95 high", "interval", "replicates", "pilot",
+                                   "strikes", "target cov reached"], rows),
+            '<p class="note">' + "<br>".join(f"{html.escape(k)}: {html.escape(INTERVALS[k])}"
+                                              for k in kinds)
+            + "<br>replicates: independent subset runs, or the points of an importance or "
+              "crude estimate.</p>"]
+
+
+def render(directory, s, prov, stats, thresholds, sensitivity=(), probability=()):
     """The report page (HTML text) of a campaign: its summary ``s`` and scan ``stats``
     with the figures' data (:func:`bladestrike.risk.summary.load_summary`), provenance
-    (:func:`bladestrike.campaign.campaign_provenance`), parsed ``thresholds`` and
-    sensitivity results."""
+    (:func:`bladestrike.campaign.campaign_provenance`), parsed ``thresholds``,
+    sensitivity results and rare-exceedance results."""
     from .figures import campaign_figure, png_base64
 
     title = f"bladestrike campaign report: {directory}"
@@ -255,6 +304,8 @@ def render(directory, s, prov, stats, thresholds, sensitivity=()):
         parts.append("<h2>Sensitivity: Sobol' indices (95 % bootstrap intervals)</h2>")
         for i, r in enumerate(sensitivity):
             parts += _sensitivity_section(i, r)
+    if probability:
+        parts += _probability_section(probability)
     body = "\n".join(parts)
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
             f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head>"

@@ -1,0 +1,180 @@
+"""Cross-entropy importance sampling with a defensive mixture of shifted normals.
+
+The density (Rubinstein & Kroese, The Cross-Entropy Method, 2004, with the defensive
+mixture of Hesterberg, Technometrics 37 (1995) 185-194):
+
+    q(z) = alpha phi(z) + (1 - alpha) sum_k pi_k phi(z - mu_k),    alpha = 0.1,
+
+phi the standard normal density in d dimensions and at most two shifted components. The
+defensive part bounds the likelihood ratio, w = phi / q <= 1 / alpha, so the estimator's
+variance is at most P / alpha whatever the shifts: a region of the event that the shifts
+miss can make the estimate noisy, never infinite in variance.
+
+Stages: N points from the current q; the stage's level is the min of VALUE and the (1 - rho)
+quantile of the outputs (rho = 0.1); the points at or above it, weighted by w, give the next
+shifts by weighted expectation-maximisation of a mixture of unit-covariance normals (the
+cross-entropy update of that family). Two components are kept where the elite points form
+two groups: EM from the two elite points farthest apart, kept if the means end at least
+:data:`SEPARATION` apart and each carries at least :data:`LEAST_WEIGHT` of the weight; else
+one, the weighted mean. So a second failure region is followed as long as the stages' elite
+points hold it; a region that none of them reaches is not. A union of conditions (a series
+system, ``"A>a|B>b"``) has each condition searched on its own, so that one region whose
+margin is nearer at the first stages does not hide the other, and the estimate is drawn from
+the mixture of all their components (docs/risk.md shows a scene with two regions).
+
+Estimate, in two stages: once the level is VALUE, a first batch of N points from the last q
+gives the terms t = 1[y > VALUE] w and their cov c0 = std(t) / (sqrt(N) mean(t)); the total
+number of points is then fixed, n = max(N, ceil(N (c0 / target)^2)) (capped by
+``max_strikes``), and drawn in batches of N. P = mean(t) over the n points,
+cov = std(t) / (sqrt(n) P), the 95 % interval P (1 -+ 1.96 cov) (normal: the terms are
+independent and bounded by 1 / alpha). n depends on the first batch only, not on the
+interval that the others give.
+"""
+
+import math
+
+import numpy as np
+from scipy.special import logsumexp
+
+#: Weight of the standard normal in the mixture (Hesterberg 1995).
+DEFENSIVE = 0.1
+#: Elite fraction of a stage.
+RHO = 0.1
+#: Two components are kept if their means are at least this far apart [standard units]
+#: and each has at least this share of the elite weight.
+SEPARATION = 3.0
+LEAST_WEIGHT = 0.05
+EM_ITERATIONS = 50
+MAX_STAGES = 30
+Z95 = 1.959963984540054
+INTERVAL = "normal"
+
+
+class Mixture:
+    """q(z) of the module docstring: ``means`` (K, d) and ``weights`` (K,) of the shifted
+    components, the defensive standard normal added."""
+
+    def __init__(self, means, weights):
+        self.means = np.atleast_2d(np.asarray(means, dtype=float))
+        self.weights = np.asarray(weights, dtype=float)
+
+    def sample(self, rng, n):
+        """n points from q: a component per point (0: the standard normal), then its
+        shifted normal draw."""
+        p = np.concatenate([[DEFENSIVE], (1.0 - DEFENSIVE) * self.weights])
+        which = rng.choice(p.size, size=n, p=p / p.sum())
+        shift = np.vstack([np.zeros(self.means.shape[1]), self.means])[which]
+        return shift + rng.standard_normal((n, self.means.shape[1]))
+
+    def ratio(self, z):
+        """w = phi(z) / q(z), by log phi(z - mu) - log phi(z) = z . mu - mu . mu / 2."""
+        a = z @ self.means.T - 0.5 * (self.means ** 2).sum(axis=1)
+        log_q = np.logaddexp(math.log(DEFENSIVE), math.log1p(-DEFENSIVE)
+                             + logsumexp(a, b=self.weights, axis=1))
+        return np.exp(-log_q)
+
+    def describe(self):
+        return {"shifts": self.means.tolist(), "weights": self.weights.tolist(),
+                "defensive": DEFENSIVE}
+
+
+def _em(z, w, means):
+    # Weighted EM of a mixture of unit-covariance normals from the starting means (K, d).
+    pi = np.full(len(means), 1.0 / len(means))
+    for _ in range(EM_ITERATIONS):
+        log_r = -0.5 * ((z[:, None, :] - means[None]) ** 2).sum(axis=2) + np.log(pi)
+        r = np.exp(log_r - logsumexp(log_r, axis=1, keepdims=True)) * w[:, None]
+        mass = r.sum(axis=0)
+        if np.any(mass <= 0.0):
+            return means, pi
+        means = (r.T @ z) / mass[:, None]
+        pi = mass / mass.sum()
+    return means, pi
+
+
+def fit_shifts(z, w):
+    """The next components from the elite points ``z`` (n, d) weighted by ``w`` (module
+    docstring): a Mixture of one or two shifted normals."""
+    mean = (w[:, None] * z).sum(axis=0) / w.sum()
+    if len(z) >= 4:
+        first = z[np.argmax(((z - mean) ** 2).sum(axis=1))]
+        second = z[np.argmax(((z - first) ** 2).sum(axis=1))]
+        means, pi = _em(z, w, np.vstack([first, second]))
+        if np.linalg.norm(means[0] - means[1]) >= SEPARATION and pi.min() >= LEAST_WEIGHT:
+            return Mixture(means, pi)
+    return Mixture(mean, [1.0])
+
+
+def _planned_points(first, size, used, max_strikes, target_cov):
+    # The points of the estimate that the target needs and those planned (capped by the
+    # strikes left), fixed from its first batch's terms (module docstring).
+    p = first.mean()
+    left = size * max(1, (size + max(0, max_strikes - used)) // size)
+    if p <= 0.0:
+        return left, left
+    c0 = first.std(ddof=1) / (math.sqrt(first.size) * p)
+    wanted = max(size, math.ceil(size * (c0 / target_cov) ** 2))
+    return wanted, min(wanted, left)
+
+
+def _search(model, part, value, rng, size, max_strikes, levels):
+    # The cross-entropy stages for one limit state (``part``: None for the model's output,
+    # k for the margin of a union's k-th condition, its event > 0): the last density and
+    # the last stage's own estimate of that part's probability.
+    q = Mixture(np.zeros((1, model.d)), [1.0])
+    for _ in range(MAX_STAGES):
+        z = q.sample(rng, size)
+        y = model(z, level=len(levels))
+        if part is not None:
+            y = model.margins[part]
+        level = min(value, float(np.quantile(y, 1.0 - RHO)))
+        levels.append({"threshold": level, "condition": part or 0, **q.describe()})
+        if level >= value or model.evaluations + size > max_strikes:
+            return q, float(np.mean((y > value) * q.ratio(z)))
+        hit = y >= level
+        q = fit_shifts(z[hit], q.ratio(z[hit]))
+    return q, 0.0
+
+
+def union_density(found):
+    """One Mixture from the searches of a union's conditions, ``found`` [(Mixture, P_k)]:
+    every component kept, each condition's share in proportion to its estimate P_k (equal
+    shares where none reached its event)."""
+    p = np.array([pk for _, pk in found])
+    share = p / p.sum() if p.sum() > 0 else np.full(len(found), 1.0 / len(found))
+    return Mixture(np.vstack([q.means for q, _ in found]),
+                   np.concatenate([s * q.weights for (q, _), s in zip(found, share)]))
+
+
+def importance_sampling(model, value, rng, size, target_cov, max_strikes):
+    """Cross-entropy importance sampling (module docstring): the result dict's
+    method-specific part, ``probability``, ``cov``, ``ci95_low``, ``ci95_high``,
+    ``interval``, ``replicates`` (the points of the estimate), ``target_reached`` (as many
+    points as the first batch asked for were drawn), ``levels`` (each stage's level,
+    condition and density) and ``density`` (the estimate's). A model with ``parts`` > 1 (a
+    union) has each condition searched on its own margin (``model.margins[k] > 0``), and
+    the estimate drawn from the union of their densities (:func:`union_density`)."""
+    levels = []
+    parts = getattr(model, "parts", 1)
+    if parts == 1:
+        q, _ = _search(model, None, value, rng, size, max_strikes, levels)
+    else:
+        q = union_density([_search(model, k, 0.0, rng, size, max_strikes, levels)
+                           for k in range(parts)])
+    stage = len(levels)
+    terms = []
+    while True:
+        z = q.sample(rng, size)
+        terms.append((model(z, level=stage) > value) * q.ratio(z))
+        if len(terms) == 1:
+            wanted, planned = _planned_points(terms[0], size, model.evaluations,
+                                              max_strikes, target_cov)
+        if len(terms) * size >= planned:
+            break
+    t = np.concatenate(terms)
+    p = float(t.mean())
+    cov = float(t.std(ddof=1) / (math.sqrt(t.size) * p)) if p > 0 else math.inf
+    return {"probability": p, "cov": cov, "lo": max(0.0, p * (1.0 - Z95 * cov)),
+            "hi": p * (1.0 + Z95 * cov), "interval": INTERVAL, "replicates": int(t.size),
+            "target_reached": bool(t.size >= wanted and p > 0), "levels": levels,
+            "density": q.describe()}
