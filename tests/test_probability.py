@@ -24,7 +24,7 @@ from scipy import stats
 from bladestrike.campaign import read_probability, run_campaign
 from bladestrike.campaign.rows import outputs_at
 from bladestrike.commands.cli import main
-from bladestrike.risk.importance import Mixture, importance_sampling
+from bladestrike.risk.importance import Mixture, fit_shifts, importance_sampling
 from bladestrike.risk.probability import _Model, crude_mc, parse_event, scene_probability
 from bladestrike.risk.sensitivity import random_inputs
 from bladestrike.risk.subset import subset_run, subset_simulation
@@ -60,7 +60,8 @@ SIZE = {SUBSET: 1000, importance_sampling: 2000, crude_mc: 2000}
 def _run(method, beta, seed, target_cov=0.1, max_strikes=10**7, model=None):
     model = model or Linear()
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
-    return method(model, beta, rng, SIZE[method], target_cov, max_strikes), model
+    size = SIZE.get(method, 1000)
+    return method(model, beta, rng, size, target_cov, max_strikes), model
 
 
 @pytest.mark.parametrize("method, beta", [(crude_mc, 3.09), (SUBSET, 3.09), (SUBSET, 4.75),
@@ -129,9 +130,44 @@ def test_a_union_of_two_disjoint_regions(method):
             assert sorted(np.sign(shifts @ Linear().a)) == [-1.0, 1.0], r["density"]
 
 
+def test_the_subset_interval_is_stein_two_stage_t_over_the_runs():
+    # The documented interval, recomputed from the runs the result lists: the mean of R runs,
+    # s0 the pilot's standard deviation, t with pilot - 1 degrees of freedom; R from the
+    # pilot alone, R = max(pilot, ceil((s0 / (mean0 target))^2)).
+    r, _ = _run(functools.partial(subset_simulation, pilot=6), 4.0, 21, target_cov=0.15)
+    p = np.array([run["probability"] for run in r["runs"]])
+    s0, pilot = p[:6].std(ddof=1), 6
+    assert r["interval"] == "replicate-t" and r["pilot_replicates"] == pilot
+    assert len(p) == r["replicates"] == max(pilot, math.ceil((s0 / (p[:6].mean() * 0.15)) ** 2))
+    half = stats.t.ppf(0.975, pilot - 1) * s0 / math.sqrt(len(p))
+    assert r["probability"] == pytest.approx(p.mean(), rel=1e-14)
+    assert (r["lo"], r["hi"]) == pytest.approx((p.mean() - half, p.mean() + half), rel=1e-12)
+    assert r["cov"] == pytest.approx(s0 / math.sqrt(len(p)) / p.mean(), rel=1e-12)
+
+
+def test_a_budget_cut_leaves_the_cut_run_out_and_below_two_gives_the_per_level_interval():
+    # About 3,600 strikes a run here: 4,000 finish one run, 12,000 three (the fourth cut).
+    r, model = _run(SUBSET, 3.09, 5, max_strikes=4000)
+    assert r["interval"] == "per-level" and not r["target_reached"]
+    assert model.evaluations <= 4000
+    r, model = _run(SUBSET, 3.09, 5, max_strikes=12000)
+    assert r["interval"] == "replicate-t" and not r["target_reached"]
+    assert all(run["finished"] for run in r["runs"]) and r["pilot_replicates"] == r["replicates"]
+    assert 2 <= r["replicates"] < 8 and model.evaluations <= 12000
+
+
+def test_fitted_spreads_stay_within_their_bounds():
+    # Elite points 0.05 wide in the first input and 1.5 wide in the second: the spreads are
+    # held at 0.75 and 1 (importance.py: the variance of the weights stays finite).
+    rng = np.random.default_rng(2)
+    z = np.column_stack([3.0 + 0.05 * rng.standard_normal(500), 1.5 * rng.standard_normal(500)])
+    q = fit_shifts(z, np.ones(500))
+    assert q.sds.tolist() == [[0.75, 1.0]] and len(q.weights) == 1
+
+
 def test_defensive_mixture_bounds_the_weight_and_is_a_density():
     # w = phi / q <= 1 / alpha everywhere, and E_q[phi / q] = 1 (phi a density), by MC.
-    q = Mixture([[3.0, 0.0], [-2.0, 1.0]], [0.7, 0.3])
+    q = Mixture([[3.0, 0.0], [-2.0, 1.0]], [0.7, 0.3], [[0.8, 1.0], [1.0, 0.75]])
     rng = np.random.default_rng(0)
     z = q.sample(rng, 200000)
     w = q.ratio(z)
@@ -245,6 +281,10 @@ def test_bad_options_are_refused_with_their_flags(tmp_path, capsys):
     assert "--target-cov must be in" in capsys.readouterr().err
     assert main(["probability", str(path), "--event", "impulse>7", "--max-strikes", "5"]) == 2
     assert "--max-strikes must be an integer in" in capsys.readouterr().err
+    assert main(["probability", str(path), "--event", "impulse>7", "--pilot-runs", "1"]) == 2
+    assert "--pilot-runs must be an integer in [2, 1000]" in capsys.readouterr().err
+    assert main(["probability", str(path), "--event", "impulse>7|impulse>8"]) == 2
+    assert "a union names each column once" in capsys.readouterr().err
 
 
 def test_probability_with_an_exposure_gives_rates(tmp_path, capsys):
@@ -330,8 +370,8 @@ def test_out_rows_give_the_crude_estimate(recorded):
 
 def test_out_rows_give_the_importance_estimate(recorded):
     # P = mean(1[y > VALUE] phi(z) / q(z)) over the estimate's points (level m), q the
-    # density of the result: alpha phi(z) + (1 - alpha) sum_k pi_k phi(z - mu_k), here
-    # written out again.
+    # density of the result: alpha phi(z) + (1 - alpha) sum_k pi_k N(z; mu_k, diag(s_k^2)),
+    # here from scipy's normal densities.
     _, r, _, rows, _ = recorded["importance"]
     value = float(OUT_EVENT.partition(">")[2])
     m = len(r["levels"])
@@ -339,9 +379,12 @@ def test_out_rows_give_the_importance_estimate(recorded):
     est = rows[rows["level"] == m]
     z = est[[c for c in rows.columns if c.startswith("z_")]].to_numpy()
     d = r["density"]
-    mu, pi, alpha = np.array(d["shifts"]), np.array(d["weights"]), d["defensive"]
-    q_over_phi = alpha + (1 - alpha) * (pi * np.exp(z @ mu.T - 0.5 * (mu * mu).sum(1))).sum(1)
-    terms = (est["impulse"].to_numpy() > value) / q_over_phi
+    mu, s, pi = np.array(d["shifts"]), np.array(d["spreads"]), np.array(d["weights"])
+    q = d["defensive"] * stats.multivariate_normal(np.zeros(z.shape[1])).pdf(z)
+    for k in range(len(pi)):
+        q += (1 - d["defensive"]) * pi[k] * stats.multivariate_normal(mu[k], s[k] ** 2).pdf(z)
+    terms = (est["impulse"].to_numpy() > value) * stats.multivariate_normal(
+        np.zeros(z.shape[1])).pdf(z) / q
     assert r["probability"] == pytest.approx(terms.mean(), rel=64 * np.finfo(float).eps)
 
 

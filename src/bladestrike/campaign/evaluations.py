@@ -19,7 +19,7 @@ final name is whole, and chunks are written in order.
 
 Resume. The methods are deterministic given the seed, and what they carry from one batch
 to the next (the random generator's state, the chains' points and outputs, the levels, the
-cross-entropy shift, the running sums) is a function of the seed and the outputs of the
+cross-entropy density, the running sums) is a function of the seed and the outputs of the
 batches before. A resumed run therefore starts the method again from the seed, and each
 batch whose rows are stored is read back instead of computed (its points checked equal
 to the stored ones, bit for bit) until the stored chunks are used up; from there it

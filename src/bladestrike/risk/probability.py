@@ -18,7 +18,7 @@ strikes:
 * ``subset``: subset simulation with adaptive conditional sampling, independent runs
   replicated in two stages for a Student-t interval (:mod:`bladestrike.risk.subset`).
 * ``importance``: cross-entropy importance sampling with a defensive mixture of up to two
-  shifted normals, the estimate sized from its first batch (:mod:`bladestrike.risk.importance`).
+  normals, the estimate sized from its first batch (:mod:`bladestrike.risk.importance`).
 
 The result says which interval it is (``interval``: ``replicate-t``, ``per-level``,
 ``normal`` or ``wilson``) and how many independent replicates stand behind it
@@ -267,6 +267,11 @@ def format_probability(r):
                      f"{r['probability_over_exposure']:.4g}; 95 % interval "
                      f"[{r['probability_over_exposure_ci95_low']:.4g}, "
                      f"{r['probability_over_exposure_ci95_high']:.4g}]")
+    if r.get("runs") and "terms" in r["runs"][-1]:
+        lines.append("  last replicate, by inclusion-exclusion: " + " ".join(
+            f"{'+' if t['sign'] > 0 else '-'} P({' and '.join(str(c) for c in t['conditions'])})"
+            f" = {t['probability']:.4g}" for t in r["runs"][-1]["terms"])
+            + " (conditions numbered from 0 as in the event)")
     for i, lv in enumerate(r.get("levels", [])):
         if "conditional_probability" in lv:
             lines.append(f"  level {i}: threshold {lv['threshold']:.6g}, conditional "

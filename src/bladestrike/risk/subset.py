@@ -34,9 +34,9 @@ of the R runs, cov = s0 / (sqrt(R) P), and the 95 % interval P -+ t s0 / sqrt(R)
 the 0.975 quantile of Student's t with pilot - 1 degrees of freedom. The runs are
 independent and identically distributed, and R depends on the pilot's spread only, never on
 the interval that the later runs give: stopping when an interval's own width reaches the
-target would make the width, and so the coverage, depend on where the estimates fell. With
-fewer than two finished runs (a budget too small), the interval is Au & Beck's, normal:
-P (1 -+ 1.96 cov).
+target would make the width, and so the coverage, depend on where the estimates fell. A run
+that ``max_strikes`` cut short is left out; with fewer than two finished runs (a budget too
+small) the interval is Au & Beck's, normal: P (1 -+ 1.96 cov), over every run.
 """
 
 import math
@@ -207,7 +207,7 @@ def subset_simulation(model, value, rng, size, target_cov, max_strikes, pilot):
     part, ``probability``, ``cov``, ``ci95_low``, ``ci95_high``, ``interval``,
     ``replicates``, ``pilot_replicates``, ``target_reached`` (every run the pilot asked for
     ran), ``runs`` (each replicate's P, Au & Beck cov, ``finished``, and a union's
-    ``terms``) and ``levels`` (the last run's)."""
+    ``terms``) and, but for a union, ``levels`` (the last run's)."""
     from scipy import stats
 
     runs, planned, wanted = [], pilot, pilot
@@ -220,13 +220,20 @@ def subset_simulation(model, value, rng, size, target_cov, max_strikes, pilot):
             wanted, planned = planned_runs([r["probability"] for r in runs],
                                            model.evaluations / pilot,
                                            max_strikes - model.evaluations, pilot, target_cov)
+    # A run the budget cut short is left out of the replicates (what cut it is the budget,
+    # not its estimate), unless fewer than two finished.
+    finished = [r for r in runs if r["finished"]]
+    if len(finished) >= 2:
+        runs = finished
     estimates = np.array([r["probability"] for r in runs])
     p = float(estimates.mean())
-    out = {"replicates": len(runs), "pilot_replicates": min(pilot, len(runs)), "runs": runs,
-           "levels": levels}
-    if len(runs) >= 2 and all(r["finished"] for r in runs[:pilot]):
-        s0 = float(np.std(estimates[:pilot], ddof=1))
-        half = stats.t.ppf(0.975, min(pilot, len(runs)) - 1) * s0 / math.sqrt(len(runs))
+    first = min(pilot, len(runs))
+    out = {"replicates": len(runs), "pilot_replicates": first, "runs": runs}
+    if getattr(model, "parts", 1) == 1:
+        out["levels"] = levels
+    if len(finished) >= 2:
+        s0 = float(np.std(estimates[:first], ddof=1))
+        half = stats.t.ppf(0.975, first - 1) * s0 / math.sqrt(len(runs))
         cov = s0 / (math.sqrt(len(runs)) * p) if p > 0 else math.inf
         out.update(interval=INTERVAL_REPLICATES, lo=max(0.0, p - half), hi=p + half)
     else:
@@ -238,5 +245,6 @@ def subset_simulation(model, value, rng, size, target_cov, max_strikes, pilot):
     # The target is reached when every run it asked for ran (the design's cov; the cov
     # above also moves with the later runs' mean).
     out.update(probability=p, cov=cov,
-               target_reached=bool(len(runs) >= wanted and runs[-1]["finished"] and p > 0))
+               target_reached=bool(len(runs) >= wanted and len(finished) == len(runs)
+                                   and p > 0))
     return out
