@@ -214,7 +214,10 @@ def union_events():
 
 def truth_estimates(root, name="truth", events=EVENTS):
     """{event: (P, cov, strikes, seconds)} from root/NAME.jsonl."""
-    records = [json.loads(line) for line in (root / f"{name}.jsonl").read_text().splitlines()]
+    path = root / f"{name}.jsonl"
+    if not path.exists():
+        raise SystemExit(f"{path}: no truth yet (run the truth or regions stage first)")
+    records = [json.loads(line) for line in path.read_text().splitlines()]
     n = sum(r["strikes"] for r in records)
     seconds = sum(r["seconds"] for r in records)
     out = {}

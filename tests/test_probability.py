@@ -424,6 +424,37 @@ def test_out_resumes_to_the_uninterrupted_rows_and_result(scene, recorded, tmp_p
         assert (p.stat().st_ino, p.stat().st_mtime_ns) == ident
 
 
+@pytest.mark.parametrize("method", ["subset", "importance"])
+def test_out_of_a_union_holds_both_columns_and_resumes(scene, tmp_path, monkeypatch, method):
+    # Every condition's column is recorded; a run stopped after its second chunk resumes to
+    # the same rows and result.
+    from bladestrike.campaign import evaluations
+
+    event = "impulse>10.0|particle_velocity>43.0"
+    options = {"size": 1000, "seed": 9, "chunk_size": 4000, "pilot_runs": 2,
+               "target_cov": 0.5}
+    ref = scene_probability(scene, event, method, out=tmp_path / "ref", **options)
+    rows, stored = read_probability(tmp_path / "ref")
+    assert stored == ref and len(rows) == ref["evaluations"]
+    assert {"impulse", "particle_velocity"} <= set(rows.columns)
+    write = evaluations.write_chunk
+
+    def stop_after(store, tables, index):
+        out = write(store, tables, index)
+        if index == 1:
+            raise Interrupted
+        return out
+
+    monkeypatch.setattr(evaluations, "write_chunk", stop_after)
+    with pytest.raises(Interrupted):
+        scene_probability(scene, event, method, out=tmp_path / "run", **options)
+    monkeypatch.setattr(evaluations, "write_chunk", write)
+    again = scene_probability(scene, event, method, out=tmp_path / "run", resume=True,
+                              **options)
+    assert again == ref
+    pd.testing.assert_frame_equal(read_probability(tmp_path / "run")[0], rows)
+
+
 def test_out_resumes_after_sigkill(recorded, tmp_path):
     # The writer is held for 600 s after chunk 1 (the campaign's test hook), so the kill
     # lands with 2 chunks written on any machine; the command line resumes the run.
