@@ -227,23 +227,21 @@ BAD = [
 
 @pytest.mark.parametrize("argv,name", BAD, ids=[" ".join(a) for a, _ in BAD])
 def test_bad_input_refused(capsys, argv, name):
-    with pytest.raises(SystemExit) if name.startswith("--") else _no_exit():
+    # argparse's own errors (a flag's type, a choice) exit 2 through SystemExit; the
+    # parameter checks return 2.
+    if name.startswith("--"):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        code = info.value.code
+    else:
         code = main(argv)
-        assert code == 2
+    assert code == 2
     out, err = capsys.readouterr()
     if name.startswith("--") or " " in name:
         assert name in err
     else:  # the message names the parameter (as its flag) and its range
         assert f"error: --{name.replace('_', '-')} must" in err
     assert "Traceback" not in err and out == ""
-
-
-class _no_exit:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
 
 
 def test_argparse_errors_exit_2(capsys):

@@ -161,22 +161,44 @@ def test_response_zero_before_impact(paper_solution):
     assert np.all(r.tip_deflection(np.linspace(0.0, 0.999, 50)) == 0.0)
 
 
-def test_batch_equals_single_strikes_and_is_thread_independent(paper_solution):
+def test_batch_equals_single_strikes_and_is_thread_independent(paper_solution, monkeypatch):
+    # Enough strikes for ranges on two threads (STRIKES_PER_BLOCK strikes a range at least),
+    # the ranges recorded: the threaded batch ran in several, the serial one in none.
     import numba
 
+    from bladestrike.kernels.batch import STRIKES_PER_BLOCK
+    from bladestrike.strikes import threads
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one numba thread on this machine: no threaded batch to compare")
+    n = 4 * STRIKES_PER_BLOCK + 5
     rng = np.random.default_rng(11)
-    a = rng.uniform(0.5, 5.0, 64)
-    m = rng.lognormal(np.log(0.1), 0.5, 64)
-    e = rng.uniform(0.0, 1.0, 64)
+    a = rng.uniform(0.5, 5.0, n)
+    m = rng.lognormal(np.log(0.1), 0.5, n)
+    e = rng.uniform(0.0, 1.0, n)
+    ranges, pool = [], threads._pool
+
+    class Recording:
+        def __init__(self, workers):
+            self.pool = pool(workers)
+
+        def submit(self, kernel, lo, hi, *args):
+            ranges.append((lo, hi))
+            return self.pool.submit(kernel, lo, hi, *args)
+
+    monkeypatch.setattr(threads, "_pool", Recording)
     batch = strike_many(paper_solution, a, m, e)
+    assert len(ranges) >= 2 and sorted(ranges)[0][0] == 0 and max(r[1] for r in ranges) == n
+    ranges.clear()
     numba.set_num_threads(1)
     try:
         serial = strike_many(paper_solution, a, m, e)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert ranges == []
     for key in batch:
         assert np.array_equal(batch[key], serial[key])
-    for i in (0, 17, 63):
+    for i in (0, 17, n - 1):
         one = strike(paper_solution, a[i], m[i], e[i])
         assert one.max_tip_deflection == batch["max_tip_deflection"][i]
         assert one.impulse == batch["impulse"][i]
