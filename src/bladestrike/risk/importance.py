@@ -44,6 +44,8 @@ import math
 import numpy as np
 from scipy.special import logsumexp
 
+from .statistics import normal_interval
+
 #: Weight of the standard normal in the mixture (Hesterberg 1995).
 DEFENSIVE = 0.1
 #: Elite fraction of a stage.
@@ -57,7 +59,6 @@ LEAST_SPREAD = 0.75
 MOST_SPREAD = 1.0
 EM_ITERATIONS = 50
 MAX_STAGES = 30
-Z95 = 1.959963984540054
 INTERVAL = "normal"
 
 
@@ -160,17 +161,14 @@ def _search(model, part, value, rng, size, max_strikes, levels):
         level = min(value, float(np.quantile(y, 1.0 - RHO)))
         levels.append({"threshold": level, "condition": part or 0, **q.describe()})
         hit = y >= level
-        done = level >= value or model.evaluations + size > max_strikes
-        if done:
+        if level >= value:
+            # The last density fitted at the event itself (the cross-entropy optimum of
+            # the family for the event, not for the level below it).
             found = float(np.mean((y > value) * q.ratio(z)))
-            if level < value or hit.sum() < 2:
-                return q, found
-        # The next density from this stage's elite: at the event itself once the level is
-        # there (the cross-entropy optimum of the family for the event, not for the level
-        # below it).
+            return (fit_shifts(z[hit], q.ratio(z[hit])) if hit.sum() >= 2 else q), found
+        if model.evaluations + size > max_strikes:
+            return q, float(np.mean((y > value) * q.ratio(z)))
         q = fit_shifts(z[hit], q.ratio(z[hit]))
-        if done:
-            return q, found
     return q, 0.0
 
 
@@ -213,7 +211,8 @@ def importance_sampling(model, value, rng, size, target_cov, max_strikes):
     t = np.concatenate(terms)
     p = float(t.mean())
     cov = float(t.std(ddof=1) / (math.sqrt(t.size) * p)) if p > 0 else math.inf
-    return {"probability": p, "cov": cov, "lo": max(0.0, p * (1.0 - Z95 * cov)),
-            "hi": p * (1.0 + Z95 * cov), "interval": INTERVAL, "replicates": int(t.size),
+    lo, hi = normal_interval(p, cov)
+    return {"probability": p, "cov": cov, "lo": lo, "hi": hi, "interval": INTERVAL,
+            "replicates": int(t.size),
             "target_reached": bool(t.size >= wanted and p > 0), "levels": levels,
             "density": q.describe()}

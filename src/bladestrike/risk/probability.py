@@ -202,10 +202,10 @@ def scene_probability(scene, event, method=DEFAULT_METHOD, target_cov=DEFAULT_TA
         ``replicates`` (subset: runs; importance, mc: points of the estimate),
         ``target_reached``, ``evaluations``, ``method``, ``event``; subset also
         ``pilot_replicates``, ``runs`` (each run's ``probability``, Au & Beck ``cov`` and
-        ``finished``) and ``levels`` (the last run's thresholds and conditional
-        probabilities); importance ``levels`` (each stage's level and density) and
-        ``density`` (the estimate's); with the scene's [exposure] also its rates
-        (:meth:`bladestrike.scene.exposure.Exposure.rates`).
+        ``finished``; a union's also ``terms``) and, but for a union, ``levels`` (the last
+        run's thresholds and conditional probabilities); importance ``levels`` (each
+        stage's level and density) and ``density`` (the estimate's); with the scene's
+        [exposure] also its rates (:meth:`bladestrike.scene.exposure.Exposure.rates`).
     """
     from .importance import importance_sampling
     from .subset import subset_simulation

@@ -52,6 +52,15 @@ def wilson_interval(k, n, confidence_level=0.95):
     return (float(lo), float(hi))
 
 
+def normal_interval(p, cov, confidence_level=0.95):
+    """The normal interval of an estimate p with coefficient of variation cov:
+    p (1 -+ z cov), z the two-sided normal quantile, the lower end kept >= 0."""
+    from scipy.special import ndtri  # here: see rqmc_interval
+
+    z = ndtri(0.5 + 0.5 * confidence_level)
+    return max(0.0, p * (1.0 - z * cov)), p * (1.0 + z * cov)
+
+
 def rqmc_interval(estimates, confidence_level=0.95):
     """Mean, standard error and Student t interval of independent randomised-QMC
     estimates (NaN error and interval for fewer than two)."""

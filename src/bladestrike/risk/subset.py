@@ -43,6 +43,8 @@ import math
 
 import numpy as np
 
+from .statistics import normal_interval
+
 #: Conditional probability of a level.
 P0 = 0.1
 #: Most levels of a run (P0^30 = 1e-30).
@@ -50,11 +52,10 @@ MAX_LEVELS = 30
 #: Target acceptance rate of the conditional sampling and the first scale lambda of a run
 #: (Papaioannou et al. 2015).
 ACCEPTANCE = 0.44
+FIRST_SCALE = 0.6
 #: An intersection of a union's conditions whose P falls below this share of the largest
 #: single condition's counts as 0 (its run stops there).
 NEGLIGIBLE = 1e-3
-FIRST_SCALE = 0.6
-Z95 = 1.959963984540054
 INTERVAL_REPLICATES = "replicate-t"
 INTERVAL_PER_LEVEL = "per-level"
 
@@ -240,8 +241,8 @@ def subset_simulation(model, value, rng, size, target_cov, max_strikes, pilot):
         total = estimates.sum()
         cov = math.sqrt(sum((r["cov"] * r["probability"]) ** 2 for r in runs)) / total \
             if total > 0 else math.inf
-        out.update(interval=INTERVAL_PER_LEVEL, lo=max(0.0, p * (1.0 - Z95 * cov)),
-                   hi=p * (1.0 + Z95 * cov))
+        lo, hi = normal_interval(p, cov)
+        out.update(interval=INTERVAL_PER_LEVEL, lo=lo, hi=hi)
     # The target is reached when every run it asked for ran (the design's cov; the cov
     # above also moves with the later runs' mean).
     out.update(probability=p, cov=cov,
