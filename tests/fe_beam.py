@@ -210,6 +210,9 @@ class FEBeam:
             for A, Ae in zip(mats, em):
                 A[s, s] += Ae
         self.M, self.KB, self.KG1, self.KG2 = (A[2:, 2:].copy() for A in mats)
+        # The root DOFs' rows (deflection, rotation) over the free DOFs: their consistent
+        # reactions.
+        self._root_rows = tuple(A[:2, 2:].copy() for A in mats)
         self.n_dof = nfull - 2
 
     # --- matrices and modes ---------------------------------------------------------
@@ -317,6 +320,16 @@ class FEBeam:
         g[0] = 6.0 * self.EI / h**2
         g[1] = -2.0 * self.EI / h
         return g
+
+
+    def root_reaction_rows(self, omega, direction="chordwise"):
+        """(k, m), each (2, n_dof): the consistent reactions at the clamp, with no load on
+        the first element, are -(k . u + m . u''): row 0 the shear force (EI w'')'(0),
+        row 1 the moment EI w''(0) of the exact solution. They converge as the elements'
+        energy does, faster than the first element's curvature (:meth:`root_moment_vector`)."""
+        s = _direction_factor(direction)
+        m, kb, kg1, kg2 = self._root_rows
+        return kb + omega**2 * (self.hub_radius * kg1 + kg2 - s * m), m
 
 
 def _direction_factor(direction):
@@ -742,3 +755,125 @@ def _refine_max(g, grid, vals, threshold, n_sub=8, xtol=1e-13):
     if -res.fun > best_v:
         best_t, best_v = float(res.x), float(-res.fun)
     return best_t, best_v, int(idx.size)
+
+
+# --- a prescribed force pulse ---------------------------------------------------------
+def pulse_force_function(shape, peak, width):
+    """F(t) [N] of a pulse of peak force ``peak``: half-sine or rect on [0, width], 0 after."""
+    if shape == "rect":
+        return lambda t: peak if 0.0 <= t <= width else 0.0
+    return lambda t: peak * math.sin(math.pi * t / width) if 0.0 <= t <= width else 0.0
+
+
+def pulse_response(model, omega, location, impulse, width, window, direction="chordwise",
+                   shape="half-sine", cutoff_hz=3000.0, per_period=24, damping=0.0):
+    """Tip deflection and root reaction moment of a force pulse -F(t) at ``location``.
+
+    F(t) = (pi J / (2 T)) sin(pi t / T) (``"half-sine"``) or J / T (``"rect"``) on
+    [0, T], T = ``width`` [s], J = ``impulse`` [N s]; the beam at rest before. Modal
+    superposition of the FE modes below ``cutoff_hz`` [Hz] (FEBeam.eig), each by the
+    textbook forced response of an undamped oscillator, eta'' + w^2 eta = g F(t):
+
+        half-sine, t <= T: eta = g F0 (sin(v t) - (v / w) sin(w t)) / (w^2 - v^2), v = pi / T
+                           (at w = v the limit g F0 (sin(w t) - w t cos(w t)) / (2 w^2))
+        rect,      t <= T: eta = g F0 (1 - cos(w t)) / w^2
+
+    and freely after T. With modal ``damping`` zeta > 0 (every mode kept) the pulse is
+    integrated instead by solve_ivp (DOP853, rtol 1e-11) over the modal equations
+    eta'' + 2 zeta w eta' + w^2 eta = g F(t), and the free response after it is the damped
+    oscillator's; the modal damping force M Phi diag(2 zeta w) Phi^T M u' is a load like the
+    inertia's, so the reactions below take u'' + Phi diag(2 zeta w) eta' = Phi (g F - w^2
+    eta): the elastic reactions, as the engine's moment is EI u''. The root moment is the
+    consistent reaction R = -(k . u + m . u'')
+    (:meth:`FEBeam.root_reaction_rows`; a load on the first element would add to it and is
+    refused), the root shear its force row's. Samples ``per_period`` points a period of
+    the fastest mode kept and refines the largest by a bounded Brent search.
+
+    Returns
+    -------
+    dict
+        ``max_tip_deflection`` [m], ``max_root_moment`` [N m], ``max_root_shear`` [N],
+        their times [s], ``modes`` (the count kept) and ``series(t)`` -> (tip, root moment,
+        root shear) at times t [s].
+    """
+    if location <= model.nodes[1]:
+        raise ValueError("a load on the first element adds to the root reaction")
+    lam, phi = model.eig(omega, direction)
+    keep = lam < (2 * math.pi * cutoff_hz) ** 2
+    lam, phi = lam[keep], phi[:, keep]
+    w = np.sqrt(lam)
+    g = -(phi.T @ model.shape(location))
+    tip = model.tip_vector() @ phi
+    k_row, m_row = model.root_reaction_rows(omega, direction)
+    rk, rm = k_row @ phi, m_row @ phi
+    v = math.pi / width
+    f0 = math.pi * impulse / (2 * width) if shape == "half-sine" else impulse / width
+
+    def forced(t):
+        # eta, eta' (modes x times) for 0 <= t <= T, and F(t).
+        wt = np.outer(w, t)
+        if shape == "rect":
+            return (g * f0 / lam)[:, None] * (1 - np.cos(wt)), (g * f0 / w)[:, None] * np.sin(
+                wt), np.full(t.shape, f0)
+        res = np.isclose(w, v, rtol=1e-9)
+        d = np.where(res, 1.0, lam - v * v)[:, None]
+        eta = g[:, None] * f0 * (np.sin(v * t)[None] - (v / w)[:, None] * np.sin(wt)) / d
+        vel = g[:, None] * f0 * v * (np.cos(v * t)[None] - np.cos(wt)) / d
+        if res.any():
+            wr = w[res][:, None]
+            eta[res] = g[res, None] * f0 * (np.sin(wr * t) - wr * t * np.cos(wr * t)) / (
+                2 * wr * wr)
+            vel[res] = g[res, None] * f0 * t * np.sin(wr * t) / 2
+        return eta, vel, f0 * np.sin(v * t)
+
+    sigma = damping * w
+    wd = w * math.sqrt(1.0 - damping * damping)
+    force = pulse_force_function(shape, f0, width)
+    if damping > 0.0:
+        k = w.size
+
+        def rhs(t, y):
+            return np.concatenate([y[k:], -lam * y[:k] - 2 * sigma * y[k:] + g * force(t)])
+        scale = np.abs(g) * f0 * width / w
+        ivp = solve_ivp(rhs, (0.0, width), np.zeros(2 * k), method="DOP853", rtol=1e-11,
+                        atol=1e-14 * np.concatenate([scale, scale * w]), dense_output=True)
+
+        def forced(t):                                   # noqa: F811 (the damped pulse)
+            y = ivp.sol(t)
+            return y[:k], y[k:], np.array([force(v) for v in t])
+    end_eta, end_vel, _ = forced(np.array([width]))
+    end_eta, end_vel = end_eta[:, 0], end_vel[:, 0]
+
+    def series(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        eta = np.empty((w.size, t.size))
+        acc = np.empty_like(eta)
+        inside = t <= width
+        if inside.any():
+            e, _, f = forced(t[inside])
+            eta[:, inside] = e
+            acc[:, inside] = -lam[:, None] * e + g[:, None] * f[None]
+        if (~inside).any():
+            tau = t[~inside] - width
+            decay = np.exp(-np.outer(sigma, tau))
+            c, sn = np.cos(np.outer(wd, tau)) * decay, np.sin(np.outer(wd, tau)) * decay
+            e = end_eta[:, None] * c + ((end_vel + sigma * end_eta) / wd)[:, None] * sn
+            eta[:, ~inside] = e
+            acc[:, ~inside] = -lam[:, None] * e
+        shear, moment = -(rk @ eta + rm @ acc)
+        return tip @ eta, moment, shear
+
+    dt = 2 * math.pi / w.max() / per_period
+    grid = np.linspace(0.0, window, int(math.ceil(window / dt)) + 1)
+    out = {"modes": int(w.size), "series": series}
+    chunks = [series(part) for part in np.array_split(grid, max(1, grid.size // 20000))]
+    for i, name in enumerate(("tip_deflection", "root_moment", "root_shear")):
+        vals = np.abs(np.concatenate([c[i] for c in chunks]))
+        j = int(np.argmax(vals))
+        lo, hi = grid[max(0, j - 1)], grid[min(grid.size - 1, j + 1)]
+        res = minimize_scalar(lambda t, i=i: -abs(series(t)[i][0]), bounds=(lo, hi),
+                              method="bounded", options={"xatol": 1e-14})
+        best, at = (-res.fun, float(res.x)) if -res.fun > vals[j] else (vals[j], grid[j])
+        out[f"max_{name}"] = float(best)
+        out[f"time_of_max_{name}"] = float(at)
+    return out

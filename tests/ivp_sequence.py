@@ -52,7 +52,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import eigh
 from scipy.optimize import minimize_scalar
 
-from reference import modal_matrices, mode_row, stiffness, wall_damping_ratio
+from reference import load_integrals, modal_matrices, mode_row, stiffness, wall_damping_ratio
 
 #: Stand-in for a gap that is exactly zero but not closing: touching is not contact.
 _TOUCH = 1e-300
@@ -127,7 +127,14 @@ class _Sequence:
         zeta = np.zeros(n) if zeta is None else np.asarray(zeta, float)
         self.C = self.M @ vectors @ np.diag(2.0 * zeta * self.freq) @ vectors.T @ self.M
         self.tip = _mode_row(n, 1.0, 0)
-        self.root = beam.EI / beam.length**2 * _mode_row(n, 0.0, 2)
+        # The root moment by force summation (reference.root_moment_row's derivation):
+        # M(0) = -sum_p F_p a_p - P1 . (q'' + M^-1 C q') + omega^2 (s P1 - r P0 - P1) . q
+        # with F_p the force on particle p (its spring's, or m_p phi_p . q'' when carried).
+        p0, p1 = load_integrals(beam, n)
+        s = 1.0 if direction == "chordwise" else 0.0
+        self.moment_weights = p1
+        self.moment_row = omega**2 * (s * p1 - beam.hub_radius * p0 - p1)
+        self.damping_rate = np.linalg.solve(self.M, self.C)
         self.T = float(window)
         self.model = model
         self.k_c = float(contact_stiffness)
@@ -318,7 +325,7 @@ class _Sequence:
         else:
             t_end, s_end = stop, sol.y[:, -1]
         if t_end > self.t:
-            self.pieces.append((self.t, t_end, sol.sol))
+            self.pieces.append((self.t, t_end, self._outputs(sol.sol, spring, stuck, Minv)))
         self.t = t_end
         self.q, self.qd = s_end[:n].copy(), s_end[n:2 * n].copy()
         for i, p in enumerate(spring):
@@ -367,32 +374,58 @@ class _Sequence:
             self.energy = self._beam_energy()
             p.state = "gone"
 
-    def history(self, row, times):
-        """row . q(t) at ``times`` in [0, T] from the pieces' dense outputs (0 before the
-        first piece: the beam is at rest until the first arrival)."""
+    def _outputs(self, dense, spring, stuck, Minv):
+        # The piece's outputs at times t (an array): (tip deflection, root moment) rows.
+        n, K, C = self.n, self.K, self.C
+        k_c = self.k_c
+
+        def outputs(t):
+            state = dense(np.atleast_1d(t))
+            q, qd = state[:n], state[n:2 * n]
+            force = -C @ qd - K @ q
+            moment = self.moment_row @ q
+            for i, p in enumerate(spring):
+                j = 2 * n + 2 * i
+                f = k_c * (p.phi @ q - state[j]) + p.damping * (p.phi @ qd - state[j + 1])
+                force -= np.outer(p.phi, f)
+                moment -= f * p.location
+            acc = Minv @ force
+            for p in stuck:
+                moment -= p.mass * (p.phi @ acc) * p.location
+            moment -= self.moment_weights @ (acc + self.damping_rate @ qd)
+            # Without the contact forces' terms: the modal sum alone, as a free response.
+            modal = self.moment_weights @ np.linalg.solve(self.M, K @ q) + self.moment_row @ q
+            return np.vstack([self.tip @ q, moment, modal])
+        return outputs
+
+    def history(self, which, times):
+        """Output ``which`` (0: tip deflection, 1: root moment, 2: the root moment's modal
+        sum without the contact forces' static terms) at ``times`` in [0, T] from
+        the pieces' dense outputs (0 before the first piece: the beam is at rest until the
+        first arrival)."""
         out = np.zeros(len(times))
         for j, t in enumerate(times):
             for a, b, f in self.pieces:
                 if a <= t <= b:
-                    out[j] = row @ f(t)[:self.n]
+                    out[j] = f(t)[which, 0]
                     break
         return out
 
-    def max_abs(self, row):
-        """max over the window of |row . q(t)| and its time [s] (0, 0 for an empty window)."""
-        n = self.n
+    def max_abs(self, which):
+        """max over the window of |output ``which``| and its time [s] (0, 0 for an empty
+        window)."""
         per_time = self.freq[-1] / (2.0 * math.pi) * self.samples_per_period
         best, best_t, best_piece, best_h = 0.0, 0.0, None, 0.0
         for a, b, f in self.pieces:
             t = np.linspace(a, b, max(2, math.ceil((b - a) * per_time) + 1))
-            values = np.abs(row @ f(t)[:n])
+            values = np.abs(f(t)[which])
             j = int(np.argmax(values))
             if values[j] > best:
                 best, best_t, best_piece, best_h = values[j], t[j], (a, b, f), t[1] - t[0]
         if best_piece is None:
             return best, best_t
         a, b, f = best_piece
-        res = minimize_scalar(lambda s: -abs(row @ f(s)[:n]),
+        res = minimize_scalar(lambda s: -abs(f(s)[which, 0]),
                               bounds=(max(a, best_t - best_h), min(b, best_t + best_h)),
                               method="bounded", options={"xatol": 1e-13})
         if -res.fun >= best:
@@ -451,16 +484,17 @@ def simulate(beam, n, omega, strikes, window, *, direction="chordwise", zeta=Non
         ``energy`` (beam energy 0.5 q'^T M q' + 0.5 q^T K q [J] right after the last
         contact ended, 0 without contact), ``max_tip_deflection`` [m] and
         ``time_of_max_tip`` [s] (max of |phi(1) . q| over [0, T]), ``max_root_moment``
-        [N m] and ``time_of_max_root`` [s] (max of |EI / L^2 phi''(0) . q|, primes in
-        x / L), ``contact_duration`` (time spent in contact or sticking, summed over
-        the particles [s]); with ``history_times``, ``tip_history`` [m] and
-        ``root_history`` [N m] there.
+        [N m] and ``time_of_max_root`` [s] (max of |M(0, t)|, the root moment by force
+        summation, _Sequence.__init__), ``contact_duration`` (time spent in contact or
+        sticking, summed over the particles [s]); with ``history_times``, ``tip_history``
+        [m], ``root_history`` and ``root_modal_history`` (without the contact forces'
+        terms) [N m] there.
     """
     run = _Sequence(beam, n, omega, strikes, window, direction, zeta, model, contact_stiffness,
                     recontact, angle, max_contacts, chatter, samples_per_period)
     run.run()
-    tip, tip_t = run.max_abs(run.tip)
-    root, root_t = run.max_abs(run.root)
+    tip, tip_t = run.max_abs(0)
+    root, root_t = run.max_abs(1)
     out = {
         "contact_times": [float(t) for t in run.contact_times],
         "impulse": float(sum(p.impulse for p in run.particles)),
@@ -477,6 +511,7 @@ def simulate(beam, n, omega, strikes, window, *, direction="chordwise", zeta=Non
     }
     if history_times is not None:
         times = np.asarray(history_times, float)
-        out["tip_history"] = run.history(run.tip, times)
-        out["root_history"] = run.history(run.root, times)
+        out["tip_history"] = run.history(0, times)
+        out["root_history"] = run.history(1, times)
+        out["root_modal_history"] = run.history(2, times)
     return out

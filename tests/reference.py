@@ -155,6 +155,77 @@ def stiffness(mats, omega, direction):
     return mats.KB + omega**2 * geometric
 
 
+def root_moment_row(mats, omega, direction, location):
+    """The root moment by force summation in the Ritz coordinates: (row, share) with
+    M(0, t) = row . q(t) - share F(t) under a force -F(t) at ``location`` [m]; ``mats`` is
+    :func:`modal_matrices`' namespace (or the engine's Quadratures, whose M, K and load
+    integrals are then used).
+
+    From M(0) = int_0^L x g dx - int_0^L T u' dx, g = f - d - rho (u_tt - s omega^2 u)
+    (s = 1 chordwise), T = omega^2 int_x^L rho (r + y) dy, and with the Ritz accelerations
+    M q'' = -K q - C q' - phi F: the damping force d, of density rho phi . M^-1 C q', adds
+    P1 . M^-1 C q' (P1 = int rho x phi) and cancels C q'; by parts int T u' dx =
+    omega^2 (r P0 + P1) . q (P0 = int rho phi), so
+
+        row = P1 M^-1 K + omega^2 (s P1 - r P0 - P1),   share = a - P1 . M^-1 phi(a).
+    """
+    beam = mats.beam
+    L, r = beam.length, beam.hub_radius
+    # The engine's Quadratures carry the integrals (a test that integrates with its M, K
+    # takes them too); the reference's own matrices take load_integrals.
+    p0, p1 = (mats.rho_phi, mats.rho_x_phi) if hasattr(mats, "rho_phi") else \
+        load_integrals(beam, mats.n)
+    s = 1.0 if direction == "chordwise" else 0.0
+    weights = np.linalg.solve(mats.M, p1)
+    row = weights @ stiffness(mats, omega, direction) + omega**2 * (s * p1 - r * p0 - p1)
+    return row, location - weights @ mode_row(mats.n, location / L)
+
+
+def station_rows(beam, n, omega, direction, x, M, K):
+    """Moment and root shear by force summation at stations ``x`` [m], rows over the Ritz
+    coordinates q: (moment (S, n), shear at the root (n,)).
+
+    M(x) = int_x^L (y - x) g dy - int_x^L T u' dy and Q(0) = -int_0^L g dy (u'(0) = 0),
+    g = -rho (u_tt - s omega^2 u) in a free response, M q'' = -K q (the damping force
+    cancels, :func:`root_moment_row`); by parts int_x^L T u' = -T(x) u(x) + omega^2
+    int_x^L rho (r + y) u. ``beam`` a uniform Beam or a Blade (rho linear between its
+    stations); the tails by composite Gauss-Legendre of the textbook modes on panels that
+    end at every station of ``x`` and of the blade; ``M``, ``K`` the Ritz matrices the
+    caller's response uses.
+    """
+    L, r = beam.length, beam.hub_radius
+    if hasattr(beam, "stations"):
+        span, rho = beam.stations("span"), beam.stations("rho")
+    else:
+        span, rho = np.array([0.0, L]), np.full(2, beam.rho)
+    edges = np.union1d(span, x)
+    g, gw = np.polynomial.legendre.leggauss(_REF_POINTS)
+    per = max(_REF_MIN_PANELS, n)
+    nodes, weights = [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        cuts = np.linspace(a, b, max(1, math.ceil((b - a) / L * per)) + 1)
+        for lo, hi in zip(cuts[:-1], cuts[1:]):
+            nodes.append(0.5 * (lo + hi) + 0.5 * (hi - lo) * g)
+            weights.append(0.5 * (hi - lo) * gw)
+    y, w = np.concatenate(nodes), np.concatenate(weights)
+    dens = np.interp(y, span, rho) * w
+    phi = textbook_modes(n, tuple(y / L))[0]
+    at = textbook_modes(n, tuple(float(v) for v in x / L))[0]
+    s = 1.0 if direction == "chordwise" else 0.0
+    solve = np.linalg.solve(M, K)
+    moment = np.empty((len(x), n))
+    for j, xj in enumerate(x):
+        out = y > xj
+        arm = (y[out] - xj) * dens[out]
+        outboard = (r + y[out]) * dens[out]
+        tension = np.sum(outboard)                       # T(x) / omega^2
+        accel = arm @ phi[:, out].T                      # int (y - x) rho phi
+        moment[j] = accel @ solve + omega**2 * (s * accel - outboard @ phi[:, out].T
+                                                + tension * at[:, j])
+    shear = -(dens @ phi.T) @ solve - s * omega**2 * (dens @ phi.T)
+    return moment, shear
+
+
 def mode_row(n, xi, derivative=0):
     """phi_i(xi) (derivative 0) or its xi-derivatives, i = 1..n, textbook form in mpmath."""
     return np.array(textbook_modes(n, (float(xi),))[derivative, :, 0])
@@ -413,20 +484,26 @@ def contact_strike(beam, n, omega, direction, location, mass, restitution, stiff
     ph2 = solve_ivp(lambda _, y: np.concatenate([y[n:], -free @ y[:n]]), (te, window),
                     np.concatenate([ye[:n], ye[n + 1:2 * n + 1]]), method="DOP853",
                     rtol=1e-12, atol=1e-15, dense_output=True)
-    coef = np.vstack([mode_row(n, 1.0), beam.E * beam.I / beam.length**2 * mode_row(n, 0.0, 2)])
+    root, share = root_moment_row(mats, omega, direction, location)
+    coef = np.vstack([mode_row(n, 1.0), root])
+    shares = (0.0, share)
     maxima = []
-    for row in coef:
+    for row, share in zip(coef, shares):
         best, tbest = 0.0, 0.0
-        for seg, lo, hi in ((ph1, 1e-12, te), (ph2, te, window)):
-            value, at = dense_max_abs(lambda t, seg=seg, lo=lo, row=row:
-                                      row @ seg.sol(lo + np.atleast_1d(t))[:n], hi - lo, samples)
+        for seg, lo, hi, on in ((ph1, 1e-12, te, True), (ph2, te, window, False)):
+            def output(t, seg=seg, lo=lo, row=row, share=share, on=on):
+                y = seg.sol(lo + np.atleast_1d(t))
+                if not on:                           # free: no force, a state of 2 n
+                    return row @ y[:n]
+                return row @ y[:n] - share * np.array([force(v) for v in y.T])
+            value, at = dense_max_abs(output, hi - lo, samples)
             if value > best:
                 best, tbest = value, lo + at
         maxima.append((best, tbest))
     q, qdot = ye[:n], ye[n + 1:2 * n + 1]
     return {"duration": te, "impulse": m * (ye[2 * n + 1] - y0[2 * n + 1]), "q": q,
             "qdot": qdot, "energy": 0.5 * qdot @ mats.M @ qdot + 0.5 * q @ K @ q,
-            "maxima": maxima, "phase1": ph1, "coef": coef, "force": force,
+            "maxima": maxima, "phase1": ph1, "coef": coef, "shares": shares, "force": force,
             "steps": ph1.t.size + ph2.t.size}
 
 
@@ -467,18 +544,23 @@ def pulse_strike(beam, n, omega, direction, location, impulse, shape, width, win
                     (0.0, width), np.concatenate([q0, qdot0]), **opts)
     ph2 = solve_ivp(lambda _, y: np.concatenate([y[n:], Minv @ (-K @ y[:n] - C @ y[n:])]),
                     (width, window), ph1.y[:, -1], **opts)
-    coef = np.vstack([mode_row(n, 1.0), beam.E * beam.I / beam.length**2 * mode_row(n, 0.0, 2)])
+    root, share = root_moment_row(mats, omega, direction, location)
+    coef = np.vstack([mode_row(n, 1.0), root])
+    shares = (0.0, share)
     maxima = []
-    for row in coef:
+    for row, share in zip(coef, shares):
         best = 0.0
         for seg, lo, hi in ((ph1, 0.0, width), (ph2, width, window)):
-            value, _ = dense_max_abs(lambda t, seg=seg, lo=lo, row=row:
-                                     row @ seg.sol(lo + np.atleast_1d(t))[:n], hi - lo, samples)
+            def output(t, seg=seg, lo=lo, row=row, share=share):
+                tt = lo + np.atleast_1d(t)
+                return row @ seg.sol(tt)[:n] - share * np.array([f(v) for v in tt])
+            value, _ = dense_max_abs(output, hi - lo, samples)
             best = max(best, value)
         maxima.append(best)
     q, qdot = ph1.y[:n, -1], ph1.y[n:, -1]
     return {"maxima": maxima, "energy": 0.5 * qdot @ mats.M @ qdot + 0.5 * q @ K @ q,
-            "phase1": ph1, "coef": coef, "steps": ph1.t.size + ph2.t.size}
+            "phase1": ph1, "coef": coef, "shares": shares, "force": f,
+            "steps": ph1.t.size + ph2.t.size}
 
 
 # ---------------------------------------------------------------- first zeros

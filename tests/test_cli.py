@@ -18,6 +18,7 @@ from reference import (
     modal_matrices,
     mode_row,
     restitution_free_response,
+    root_moment_row,
     stiffness,
 )
 
@@ -70,14 +71,13 @@ def _strike_json(capsys, *argv):
     return json.loads(out)
 
 
-def _check_maxima(doc, ref, window, time, zeta=0.0):
+def _check_maxima(doc, ref, window, time, omega, location, direction="chordwise", zeta=0.0):
     # Maxima of the reference's free response: undamped, reference.harmonic_max_abs (every
     # interval that can hold the maximum is searched); damped, dense_max_abs. Certified:
     # M in [max / (1 + RTOL) - noise, max], up to free_response_bound between the two
     # eigen-solutions; the time within sqrt(2 delta y / |y''|) of an isolated maximum.
-    L, EI = PAPER_BEAM.length, PAPER_BEAM.E * PAPER_BEAM.I
     rows = {"max_tip_deflection": mode_row(N, 1.0),
-            "max_root_moment": EI / L**2 * mode_row(N, 0.0, 2)}
+            "max_root_moment": root_moment_row(ref.mats, omega, direction, location)[0]}
     for key, row in rows.items():
         if zeta == 0.0:
             b = (row @ ref.vectors) * ref.etadot / ref.freq
@@ -110,7 +110,7 @@ def test_strike_json_contract_and_values(capsys):
     # E = 1/2 J^2 G for a beam at rest, G = 28 / 6.
     assert doc["energy"] == pytest.approx(0.5 * doc["impulse"] ** 2 * 28 / 6, rel=rel)
     ref = restitution_free_response(PAPER_BEAM, N, 5.0, 5.0, 0.1, 1.0)
-    _check_maxima(doc, ref, 5.0, 1.0)
+    _check_maxima(doc, ref, 5.0, 1.0, 5.0, 5.0)
     assert len(doc["frequencies_hz"]) == 7
 
 
@@ -126,7 +126,7 @@ def test_strike_flapwise_moving_particle(capsys):
     assert doc["impulse"] == pytest.approx(J, rel=rel)
     assert doc["particle_velocity"] == pytest.approx(-10.0 + J / 0.5, rel=rel)
     ref = restitution_free_response(PAPER_BEAM, N, 5.0, 5.0, 0.5, 0.5, "flapwise", -10.0)
-    _check_maxima(doc, ref, 0.5, 0.0)
+    _check_maxima(doc, ref, 0.5, 0.0, 5.0, 5.0, "flapwise")
 
 
 def test_strike_with_damping(capsys):
@@ -138,7 +138,7 @@ def test_strike_with_damping(capsys):
     ref = restitution_free_response(PAPER_BEAM, N, 5.0, 4.0, 0.3, 0.7, zeta=0.02)
     assert doc["impulse"] == pytest.approx(ref.impulse, rel=ref.state["condition"] * 9 * EPS
                                            + 8 * N * EPS)
-    _check_maxima(doc, ref, 0.5, 0.0, zeta=0.02)
+    _check_maxima(doc, ref, 0.5, 0.0, 5.0, 4.0, zeta=0.02)
 
 
 def test_strike_contact_model(capsys):

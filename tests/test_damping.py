@@ -17,9 +17,11 @@ from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, harmonic_rounding, peak_noise
 from reference import (
     dense_max_abs,
+    modal_matrices,
     modal_solution,
     mode_row,
     post_impact_state,
+    root_moment_row,
     wall_damping_ratio,
 )
 
@@ -108,7 +110,7 @@ def test_damped_strike_against_solve_ivp(case):
                     method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
     ends = mode_shapes(n, np.array([0.0, 1.0]))
     tip_row = ends[0, :, 1]
-    root_row = beam.EI / beam.length**2 * ends[2, :, 0]
+    root_row = root_moment_row(modal_matrices(beam, n), omega, direction, a)[0]
     samples = int(window * sol.frequencies.max() / (2 * np.pi) * 100) + 2001
     for value, t_max, row in ((r.max_tip_deflection, r.time_of_max, tip_row),
                               (r.max_root_moment, r.time_of_max_root_moment, root_row)):

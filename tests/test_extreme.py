@@ -30,6 +30,7 @@ from reference import (
     integrate,
     output_harmonics,
     post_impact_state,
+    root_moment_row,
     taylor_output,
 )
 
@@ -50,9 +51,10 @@ def _tip_row(n):
     return 2.0 * (-1.0) ** np.arange(n)
 
 
-def _root_row(beam, n):
-    # Root moment per stationary coordinate: EI phi_i''(0) / L^2 with phi_i''(0) = 2 b_i^2.
-    return beam.EI / beam.length**2 * 2.0 * _roots(n) ** 2
+def _root_row(sol):
+    # Root moment per stationary coordinate, by force summation with the matrices the
+    # tests integrate with (the engine's M, K and load integrals: reference.root_moment_row).
+    return root_moment_row(sol.quad, sol.omega, sol.direction, 0.0)[0]
 
 
 def _random_state(n, seed, qdot_scale):
@@ -76,7 +78,7 @@ def _ivp_maxima(sol, ref, window, per_period=100):
     # state, by dense sampling refined with a bounded optimiser.
     n = sol.n
     ivp = integrate(sol.quad, sol.stiffness, ref["q"], ref["qdot"], window)
-    tip_row, root_row = _tip_row(n), _root_row(sol.beam, n)
+    tip_row, root_row = _tip_row(n), _root_row(sol)
     samples = int(window * sol.frequencies.max() / (2 * np.pi) * per_period) + 2001
     tip = dense_max_abs(lambda t: tip_row @ ivp.sol(t)[:n], window, samples)
     root = dense_max_abs(lambda t: root_row @ ivp.sol(t)[:n], window, samples)
@@ -247,7 +249,7 @@ def test_strike_at_gamma_100_against_solve_ivp(direction):
     assert r.max_root_moment == pytest.approx(root, rel=err)
     # Times of isolated maxima: within sqrt(2 err y / |y''|), y'' of the reference's
     # dense output by a central difference.
-    tip_row, root_row = _tip_row(n), _root_row(beam, n)
+    tip_row, root_row = _tip_row(n), _root_row(sol)
     for got, value, at, row in ((r.time_of_max, tip, tip_t, tip_row),
                                 (r.time_of_max_root_moment, root, root_t, root_row)):
         if 0.0 < at < window:
@@ -566,7 +568,7 @@ def test_microsecond_window_against_taylor_series(n):
     assert abs(tip_w) == pytest.approx(r.impulse * 4 * n / PAPER_BEAM.mass * w, rel=3e-3)
     # Root moment: no such monotonicity; its maximum against the Taylor series sampled
     # densely (1e-10: the reference's rounding of the alternating sum over b_i^2 weights).
-    root_row = _root_row(PAPER_BEAM, n)
+    root_row = _root_row(sol)
 
     def root(t):
         return taylor_output(sol.quad, sol.stiffness, zero, ref["qdot"], root_row,

@@ -1,6 +1,12 @@
 """Drift guard: the current campaigns and command line give the rows and JSON that the code wrote
 before the "One house" restructuring (tests/data/golden/, written from commit ee67202). This
-guards behaviour against refactoring; it is not physical validation.
+guards behaviour against refactoring; it is not physical validation. The root moment's two
+columns (max_root_moment, time_of_max_root_moment, and the command line's max_root_moment)
+were written again when the root moment became a force summation
+(bladestrike.model.force_summation, checked against the finite-element reactions in
+tests/test_force_summation.py): a change of definition, not of the search, by up to 3.4 %
+on these 7- and 12-mode rotating beams, the curvature form's own Ritz error there. Every
+other column is still the one written from ee67202.
 
 Integer and boolean columns are compared exactly. The float columns other than the maxima
 were bit for bit the same until the eigenfunction values at the impact point came from a

@@ -15,8 +15,10 @@ from reference import (
     dense_max_abs,
     harmonic_max_abs,
     integrate,
+    modal_matrices,
     output_harmonics,
     post_impact_state,
+    root_moment_row,
 )
 
 #: reference.integrate's relative tolerance (DOP853).
@@ -114,7 +116,7 @@ def test_strike_against_solve_ivp(case):
     ivp = integrate(sol.quad, sol.stiffness, ref["q"], ref["qdot"], window)
     ends = mode_shapes(n, np.array([0.0, 1.0]))
     tip_row = ends[0, :, 1]
-    root_row = beam.EI / beam.length**2 * ends[2, :, 0]
+    root_row = root_moment_row(modal_matrices(beam, n), omega, direction, a)[0]
     tip = lambda t: tip_row @ ivp.sol(t)[:n]  # noqa: E731
     root = lambda t: root_row @ ivp.sol(t)[:n]  # noqa: E731
     samples = int(window * sol.frequencies.max() / (2 * np.pi) * 100) + 2001

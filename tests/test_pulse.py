@@ -62,8 +62,10 @@ def test_pulse_strike_against_solve_ivp(shape, direction, vm, moving, zeta):
     assert r.max_tip_deflection == pytest.approx(ref["maxima"][0], rel=ivp_err + 1e-10)
     assert r.max_root_moment == pytest.approx(ref["maxima"][1], rel=ivp_err + 1e-10)
     t = np.linspace(0.0, width, 9)[1:-1]
-    np.testing.assert_allclose(r.root_moment(t), ref["coef"][1] @ ref["phase1"].sol(t)[:n],
-                               rtol=0, atol=ivp_err * ref["maxima"][1])
+    during = ref["coef"][1] @ ref["phase1"].sol(t)[:n] - ref["shares"][1] * np.array(
+        [ref["force"](v) for v in t])
+    np.testing.assert_allclose(r.root_moment(t), during, rtol=0,
+                               atol=ivp_err * ref["maxima"][1])
 
 
 @pytest.mark.parametrize("zeta", [0.0, 1e-6, 0.02])
@@ -208,11 +210,13 @@ def test_the_pruning_bounds_hold(n, zeta, window):
     # kernels/pulse.py skips a pulse's maximum where its bound is below half the free
     # phase's floor: the bound must hold over the pulse (dense samples of the pulse's own
     # closed form) and the floor must be below the free phase's certified maximum.
-    from bladestrike.kernels.pulse import _free_floor, _phase_bound, pulse_phase
-    from bladestrike.strikes.free_response import output_coefficients
+    from bladestrike.kernels.batch import static_shares
+    from bladestrike.kernels.pulse import _free_floor, _peak_force, _phase_bound, pulse_phase
+    from bladestrike.strikes.free_response import output_coefficients, output_statics
 
     sol = rotating_solution(PAPER_BEAM, n, 5.0)
     coef = output_coefficients(sol)
+    statics = output_statics(sol)
     rng = np.random.default_rng(n)
     floors = []
     for a, m, e in zip(rng.uniform(0.2, 5.0, 12), rng.lognormal(np.log(0.1), 1.0, 12),
@@ -221,13 +225,17 @@ def test_the_pruning_bounds_hold(n, zeta, window):
         series, (spec, p, shape, width, impulse, eta0, etadot0) = r.phase
         end = min(width, window)
         state, maxima = np.empty((2, n)), np.empty((2, 2))
-        pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, window,
+        shares = np.empty(2)
+        static_shares(statics, p, a, shares)
+        pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, window,
                     np.ones(2, dtype=bool), 0.0, state, maxima)
         tau = np.linspace(0.0, end, 4001)
         dense = np.empty((2, tau.size))
-        series(spec, p, shape, width, impulse, eta0, etadot0, coef, tau, dense)
+        series(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, tau, dense)
+        force = _peak_force(shape, impulse, width)
         for o, peak in ((0, r.max_tip_deflection), (1, r.max_root_moment)):
-            bound = _phase_bound(spec, p, coef[o], impulse, end, eta0, etadot0)
+            bound = _phase_bound(spec, p, coef[o], shares[o], force, impulse, end, eta0,
+                                 etadot0)
             assert np.abs(dense[o]).max() <= bound * (1 + 1e-12)
             floor = _free_floor(spec, coef[o], state, window - end)
             assert floor <= peak * (1 + 1e-6) * (1 + 1e-12)

@@ -184,8 +184,14 @@ def test_sequence_time_history_against_solve_ivp(paper_solution, impact, a, m, e
                    model=impact, contact_stiffness=1e5, history_times=t)
     np.testing.assert_allclose(r.tip_deflection(t), ref["tip_history"], rtol=0,
                                atol=SEQUENCE_RTOL * ref["max_tip_deflection"])
-    np.testing.assert_allclose(r.root_moment(t), ref["root_history"], rtol=0,
+    # A sequence's history is the modal sum: during a contact it leaves out the static
+    # share of the modes left out (StrikeResult.root_moment), which its maxima include.
+    np.testing.assert_allclose(r.root_moment(t), ref["root_modal_history"], rtol=0,
                                atol=SEQUENCE_RTOL * ref["max_root_moment"])
+    free = np.isclose(ref["root_history"], ref["root_modal_history"], rtol=1e-12, atol=0)
+    assert free.any()
+    if impact == "contact" or e == 0.0:          # a contact or sticking lasts: sampled too
+        assert not free.all()
 
 
 def test_geometric_limit_and_contact_cap_are_flagged(paper_solution):

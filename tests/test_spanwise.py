@@ -1,7 +1,8 @@
 """Spanwise outputs (bladestrike.strikes.spanwise): bending moment, strain and stress along the
-span,
-root shear, held to dense x-t evaluations of the modal sum with the textbook eigenfunctions
-(tests/reference.py, mpmath) and numpy sin/cos, and to the inertial form of the shear."""
+span, root shear, held to dense x-t evaluations of the modal sum with the reference's force
+summation (tests/reference.py: its own quadrature of the textbook eigenfunctions, mpmath;
+with the engine's Ritz matrices M, K(omega), whose response the strikes give) and numpy
+sin/cos, and to the inertial form of the shear."""
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ import pytest
 from bladestrike import Beam, rotating_solution, strike_many
 from bladestrike.model.blade import Blade
 from bladestrike.strikes.spanwise import span_stations, station_coefficients
-from reference import harmonic_max_abs, textbook_modes
+from reference import harmonic_max_abs, station_rows, textbook_modes
 
 #: Certified tolerance asked of the engine: far below every reference error below.
 RTOL = 1e-10
@@ -29,19 +30,22 @@ STRIKES = np.array([[0.35, 1.0, 0.5], [0.8, 3.0, 0.2], [1.0, 0.5, 0.9]])
 PARTICLE_VELOCITY = -5.0
 
 
-def _curvature_rows(solution, x):
-    # u'' per unit rotating modal coordinate at x [m], textbook eigenfunctions: (len(x), n).
-    L = solution.beam.length
-    d2 = textbook_modes(solution.n, tuple(float(v) for v in x / L))[2]
-    return d2.T / L**2 @ solution.vectors
+def _moment_rows(solution, x):
+    # The bending moment per unit rotating modal coordinate at x [m] (reference force
+    # summation): (len(x), n).
+    rows, _ = station_rows(solution.beam, solution.n, solution.omega, solution.direction, x,
+                           solution.quad.M, solution.stiffness)
+    return rows @ solution.vectors
 
 
-def _profile(beam, names, x):
-    # The product of station properties (Blade field names), each interpolated linearly.
-    if isinstance(beam, Beam):
-        return np.full(x.shape, beam.EI)
-    return np.prod([np.interp(x, beam.stations("span"), beam.stations(name))
-                    for name in names], axis=0)
+def _section(beam, names, direction, x):
+    # The product of station properties (Blade field names) over EI, each interpolated
+    # linearly: the strain (c / EI) or stress (E c / EI) per unit moment; 1 for no names.
+    if not names:
+        return np.ones(x.shape)
+    props = [np.interp(x, beam.stations("span"), beam.stations(name)) for name in names]
+    return np.prod(props, axis=0) / np.interp(x, beam.stations("span"),
+                                              beam.stations(f"EI_{direction}"))
 
 
 def _reference_maxima(solution, rows, modal, window):
@@ -75,14 +79,14 @@ def test_station_maxima_match_a_dense_time_search_at_every_station(beam, directi
     r = _strikes(sol, ("moment", "strain", "stress") if beam is TAPER else ("moment",),
                  window)
     x = span_stations(beam, sol.n)
-    curv = _curvature_rows(sol, x)
+    moment = _moment_rows(sol, x)
     fibre = f"extreme_fibre_{direction}"
-    kinds = [((f"EI_{direction}",), "bending_moment")]
+    kinds = [((), "bending_moment")]
     if beam is TAPER:
         kinds += [((fibre,), "bending_strain"), ((fibre, "youngs_modulus"), "bending_stress")]
     for names, output in kinds:
         peak, where, when = f"max_{output}", f"{output}_location", f"time_of_max_{output}"
-        rows = _profile(beam, names, x)[:, None] * curv
+        rows = _section(beam, names, direction, x)[:, None] * moment
         assert np.all(r["impulse"] > 0.0)
         for s in range(len(STRIKES)):
             ref, j, t = _reference_maxima(sol, rows, r["modal"][s], window)
@@ -104,8 +108,8 @@ def test_span_resolution_against_a_dense_span_grid():
     r = _strikes(sol, ("strain",), window)
     x = span_stations(OUTBOARD, sol.n)
     dense = np.union1d(x, np.linspace(0.0, OUTBOARD.length, 8 * (len(x) - 1) + 1))
-    rows = _profile(OUTBOARD, ("extreme_fibre_chordwise",), dense)[:, None] * \
-        _curvature_rows(sol, dense)
+    rows = _section(OUTBOARD, ("extreme_fibre_chordwise",), "chordwise", dense)[:, None] * \
+        _moment_rows(sol, dense)
     freq = sol.frequencies
     gaps = []
     for s in range(len(STRIKES)):
@@ -151,16 +155,16 @@ def test_root_shear_is_the_inertial_load_of_the_stationary_uniform_beam():
         assert abs(r["time_of_max_root_shear"][s] - t) <= 1e-6
 
 
-def test_root_shear_of_a_taper_includes_the_stiffness_slope():
-    # (EI u'')'(0) = EI'(0) u''(0) + EI(0) u'''(0): the first term is the taper's, checked
-    # against finite differences of EI(x) u''(x) (textbook modes) at the root.
-    sol = rotating_solution(TAPER, 6, 1.0, "flapwise")
-    h = 1e-4
-    x = np.array([0.0, h, 2 * h])
-    m = _profile(TAPER, ("EI_flapwise",), x)[:, None] * _curvature_rows(sol, x)
-    slope = (-3 * m[0] + 4 * m[1] - m[2]) / (2 * h)        # one-sided, error O(h^2)
+@pytest.mark.parametrize("direction", ["chordwise", "flapwise"])
+def test_root_shear_of_a_rotating_taper_is_its_inertial_load(direction):
+    # (EI u'')'(0) = -int rho (u_tt - s omega^2 u) dx at the clamp: the engine's weights
+    # against the reference's own quadrature of the taper's load (to its round-off).
+    sol = rotating_solution(TAPER, 6, 3.0, direction)
+    _, shear = station_rows(TAPER, sol.n, sol.omega, direction, np.zeros(1), sol.quad.M,
+                            sol.stiffness)
     _, coef = station_coefficients(sol, "shear")
-    np.testing.assert_allclose(coef[0], slope, rtol=1e-5, atol=1e-6 * np.abs(slope).max())
+    ref = shear @ sol.vectors
+    np.testing.assert_allclose(coef[0], ref, rtol=0, atol=1e-11 * np.abs(ref).max())
 
 
 def test_spanwise_maxima_hold_the_root_moment_and_the_pulse_phase_is_left_out():
@@ -270,3 +274,7 @@ def test_shipped_nrel5mw_birdstrike_scene():
     np.testing.assert_array_equal(scene.distributions["mass"].p["values"],
                                   [0.085, 0.35, 0.70, 1.15, 1.85, 2.75, 3.65])
     assert scene.peaks == ("tip", "root", "moment", "shear")
+    # Its mode count and damping (docs/blades.md#mode-count-and-damping): the blade file's
+    # structural damping, BldFlDmp = BldEdDmp = 0.477465 % of critical.
+    assert scene.model.modes == 80
+    assert scene.model.damping == (0.00477465,) * 80

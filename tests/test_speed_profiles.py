@@ -147,13 +147,26 @@ def _reference_system(beam, n):
     mats = reference.modal_matrices(beam, n)
     G = reference.stiffness(mats, 1.0, "chordwise") - mats.KB
     rho_phi, rho_x_phi = reference.load_integrals(beam, n)
-    return mats.M, mats.KB, G, beam.hub_radius * rho_phi + rho_x_phi
+    return mats.M, mats.KB, G, beam.hub_radius * rho_phi + rho_x_phi, rho_phi, rho_x_phi
+
+
+def _root_moment(beam, matrices, profile, ts, q):
+    # The root moment by force summation under the profile (chordwise, uniform beam), from
+    # the reference's solution q (n, len(ts)): M(0) = int x f - P1 . q'' - omega^2 (r P0 +
+    # P1 - P1) . q with M q'' = -K(omega) q - omega_dot load and the Euler load
+    # f = -omega_dot rho (r + x): int x f = -omega_dot rho L^2 (r / 2 + L / 3).
+    M, KB, G, load, p0, p1 = matrices
+    w, wd = profile.speed(ts)
+    weights = np.linalg.solve(M, p1)
+    r, L = beam.hub_radius, beam.length
+    return (weights @ (KB @ q) + w**2 * (weights @ (G @ q)) - w**2 * r * (p0 @ q)
+            + wd * (weights @ load - beam.rho * L**2 * (r / 2 + L / 3)))
 
 
 def _compare(beam, n, profile, breaks, t_strike, window, location, mass, tol, matrices):
     # The engine's strike against DOP853 on the same equations, with the bound on the
     # integrator's error (tests/bounds.py) for each compared quantity.
-    M, KB, G, load = matrices
+    M, KB, G, load = matrices[:4]
     speed = lambda t: tuple(profile.speed(t))  # noqa: E731
     phi_tip = reference.mode_row(n, 1.0)
     phi_a = reference.mode_row(n, location / beam.length)
@@ -197,6 +210,19 @@ def _compare(beam, n, profile, breaks, t_strike, window, location, mass, tol, ma
     top = max(output_norm(mats, profile.speed(t)[0], tip_coef) for t in ts[::200])
     err = abs(got["max_tip_deflection"][0] - tip[j])
     assert err <= top * post + 1e-9 * tip[j] + h**2 * curvature / 8 + IVP_RTOL * tip[j]
+    # The root moment by force summation: its row depends on the speed, its constant on
+    # the rate (exact in both); the row's energy-norm size bounds its error as for the tip.
+    root = _root_moment(beam, matrices, profile, ts, y[:n])
+    j = int(np.argmax(np.abs(root)))
+    curvature = np.abs(np.diff(root, 2)).max() / h**2
+    chol = np.linalg.cholesky(M)
+    weights = np.linalg.solve(M, matrices[5])
+    top = max(output_norm(mats, w, np.linalg.solve(chol, weights @ (KB + w * w * G)
+                                                   - w * w * beam.hub_radius * matrices[4]))
+              for w in profile.speed(ts[::200])[0])
+    err = abs(got["max_root_moment"][0] - abs(root[j]))
+    assert err <= top * post + 1e-9 * abs(root[j]) + h**2 * curvature / 8 + \
+        IVP_RTOL * abs(root[j]), (err, got["max_root_moment"][0], root[j])
     return got, ref, pre, post
 
 
@@ -219,7 +245,7 @@ def test_forty_modes_match_solve_ivp():
     G = stiffness_matrix(quad, 1.0, "chordwise") - quad.KB
     profile = spin_up(5.0, 0.3)
     _compare(PAPER_BEAM, n, profile, [0.3], 0.15, 0.03, 5.0, 0.1, 1e-6,
-             (quad.M, quad.KB, G, quad.rho_x_phi))
+             (quad.M, quad.KB, G, quad.rho_x_phi, quad.rho_phi, quad.rho_x_phi))
 
 
 def test_integrator_on_a_constant_profile_is_todays_response():

@@ -18,7 +18,7 @@ from bladestrike.validation import SERIES_SAMPLES_PER_PERIOD
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "campaigns" / "bench.toml"            # uniform beam, omega 5.0, window 5 s
 BIRD = ROOT / "campaigns" / "birdstrike.toml"        # pulse, 20 modes, omega drawn at random
-NREL = ROOT / "campaigns" / "nrel5mw_birdstrike.toml"  # a blade, pulse, 40 modes
+NREL = ROOT / "campaigns" / "nrel5mw_birdstrike.toml"  # a blade, pulse, 80 modes
 STRIKE = ["--location", "4.0", "--mass", "0.1", "--restitution", "0.5"]
 
 

@@ -240,8 +240,10 @@ def ivp_peaks(sol, etadot, window, method, rtol):
     extra = {"jac": jac} if method == "Radau" else {}
     res = solve_ivp(rhs, (0.0, window), y0, method=method, rtol=rtol, atol=atol,
                     dense_output=True, **extra)
-    ends = mode_shapes(n, np.array([0.0, 1.0]))
-    rows = (ends[0, :, 1], sol.quad.root_stiffness / sol.beam.length**2 * ends[2, :, 0])
+    # The tip deflection phi(L) . q and the root moment by force summation in q
+    # (eta = V^T M q): the outputs whose maxima the search certifies.
+    rows = (mode_shapes(n, np.array([1.0]))[0, :, 0],
+            sol.root_moment_coefficients @ sol.vectors.T @ sol.quad.M)
     count = int(math.ceil(window * sol.frequencies.max() / (2 * math.pi) * REFERENCE_SAMPLES))
     t = np.linspace(0.0, window, count + 1)
     q = res.sol(t)[:n]

@@ -81,6 +81,20 @@ def clear_maxima(maxima):
 
 
 @inline_kernel
+def static_shares(statics, p, location, shares):
+    """shares[o] = statics[o, n] location - p . statics[o, :n] for every output o: the static
+    share of the modes left out per unit force at ``location`` [m] with modal values p
+    (:mod:`bladestrike.model.force_summation`: R(0, a) = a - p . w for the root moment),
+    which the contact and pulse models add to an output while their force acts."""
+    n = p.shape[0]
+    for o in range(statics.shape[0]):
+        share = statics[o, n] * location
+        for k in range(n):
+            share -= p[k] * statics[o, k]
+        shares[o] = share
+
+
+@inline_kernel
 def finish_impact(out, i, particle_velocity, impulse, duration):
     """Rows of the impact stage for strike i: particle velocity after impact [m/s],
     impulse [N s], contact duration [s]."""

@@ -9,8 +9,11 @@ p = C^T q (M = C C^T, C lower triangular) eq. 9's bending equation reads
 
 (G = r KG1 + KG2 - M chordwise; flapwise G = r KG1 + KG2 and g = 0: the hub's angular
 acceleration acts in the plane of rotation only). Arrays: ``mats`` (2, n, n) = (A0, A2),
-``load`` (n,) = g [m^-1/2 ... kg^1/2 m], ``coef`` (2, n): the tip deflection and the root
-moment per unit p, ``state`` (2, n): p [kg^1/2 m] and p' [kg^1/2 m/s].
+``load`` (n,) = g [m^-1/2 ... kg^1/2 m], ``coef`` (2, 2, n + 1): the outputs (tip deflection,
+root moment) at speed omega and rate omega_dot are (c0 + omega^2 c2) . p + omega_dot c3 with
+c0 = coef[w, 0, :n], c2 = coef[w, 1, :n], c3 = coef[w, 0, n] (the root moment by force
+summation depends on the speed: :func:`bladestrike.strikes.changing_speed.system_arrays`),
+``state`` (2, n): p [kg^1/2 m] and p' [kg^1/2 m/s].
 
 One step of length h from t freezes the speed and its rate at the midpoint t + h / 2
 (the exponential midpoint rule, Magnus' method of order 2): with A U = U diag(lambda),
@@ -31,8 +34,9 @@ extrapolation), so the controlled estimate is that of the result used. A step ne
 crosses a profile breakpoint nor spans more than MAX_STEP_FRACTION of its piece or of
 the segment (where the asymptotic estimate holds).
 
-Maxima: within an accepted half step the output is exactly c . p_s + sum_k c_k (z_k cos +
-z'_k / Omega_k sin): a modal sum with a constant, searched by the certified peak search
+Maxima: within an accepted half step, its speed and rate frozen, the output is exactly
+c . p_s + omega_dot c3 + sum_k c_k (z_k cos + z'_k / Omega_k sin): a modal sum with a
+constant, searched by the certified peak search
 (:func:`bladestrike.kernels.peak.buffered_peak`, the constant as a mode of frequency 0)
 after a cheap bound |c . p_s| + sum_k |amplitude_k| has shown that the half step can beat
 the best value so far. The maximum is certified to ``rtol`` for the integrator's piecewise
@@ -148,11 +152,11 @@ def energy_norm(lam, vecs, p, v):
 
 
 @kernel
-def _half_peak(lam, vecs, static, z, c, duration, rtol, best, own, amp, spec):
-    # max |c . p| over one frozen half step (its start's modal coordinates z) when it can
-    # beat ``best``: (peak, time since the half step's start), or (-1, 0).
+def _half_peak(lam, vecs, static, z, c, extra, duration, rtol, best, own, amp, spec):
+    # max |c . p + extra| over one frozen half step (its start's modal coordinates z) when
+    # it can beat ``best``: (peak, time since the half step's start), or (-1, 0).
     n = lam.shape[0]
-    offset = 0.0
+    offset = extra
     bound = 0.0
     for k in range(n):
         cu = 0.0
@@ -188,15 +192,25 @@ def _piece(pieces, t):
 
 
 @inline_kernel
-def _start_peaks(coef, state, want, t0, peaks):
-    # The maxima at the segment's start t0: |coef[w] . p(t0)| for each wanted output w
-    # (NaN for the others).
+def _frozen_coef(coef, w, omega, rate, c):
+    # Output w's coefficients at speed omega into c (n,); returns its constant, omega_dot c3.
+    n = c.shape[0]
+    for j in range(n):
+        c[j] = coef[w, 0, j] + omega * omega * coef[w, 1, j]
+    return rate * coef[w, 0, n]
+
+
+@inline_kernel
+def _start_peaks(coef, state, want, t0, header, pieces, c, peaks):
+    # The maxima at the segment's start t0 (at the profile's speed and rate there):
+    # |output w| for each wanted output w (NaN for the others).
     n = state.shape[1]
+    omega, rate = profile_speed(header, pieces, t0)
     for w in range(2):
         if want[w]:
-            value = 0.0
+            value = _frozen_coef(coef, w, omega, rate, c)
             for j in range(n):
-                value += coef[w, j] * state[0, j]
+                value += c[j] * state[0, j]
             peaks[w, 0] = abs(value)
             peaks[w, 1] = t0
         else:
@@ -220,15 +234,18 @@ def _record_stops(lam, vecs, static, state, mid, t, h, stops, at_stops, js, full
 
 
 @inline_kernel
-def _step_peaks(lam, vecs, static, z, coef, t, h, rtol, want, peaks, own, amp, spec):
+def _step_peaks(lam, vecs, static, z, coef, speeds, c, t, h, rtol, want, peaks, own, amp,
+                spec):
     # Raise each wanted maximum to its certified maximum over the accepted step's two
-    # closed-form half steps [t, t + h / 2] and [t + h / 2, t + h].
+    # closed-form half steps [t, t + h / 2] and [t + h / 2, t + h] (frozen at speeds[1],
+    # speeds[2]).
     for w in range(2):
         if not want[w]:
             continue
         for half in range(2):
+            extra = _frozen_coef(coef, w, speeds[1 + half, 0], speeds[1 + half, 1], c)
             peak, tau = _half_peak(lam[1 + half], vecs[1 + half], static[1 + half],
-                                   z[1 + half], coef[w], 0.5 * h, rtol, peaks[w, 0], own,
+                                   z[1 + half], c, extra, 0.5 * h, rtol, peaks[w, 0], own,
                                    amp, spec)
             if peak > peaks[w, 0]:
                 peaks[w, 0] = peak
@@ -243,7 +260,7 @@ def march(mats, load, coef, header, pieces, t0, t1, state, control, stops, at_st
     Parameters
     ----------
     mats, load, coef : ndarray
-        The system (module docstring): (2, n, n), (n,), (2, n).
+        The system (module docstring): (2, n, n), (n,), (2, 2, n + 1).
     header, pieces : ndarray
         The speed profile (:mod:`bladestrike.kernels.speed_profiles`).
     t0, t1 : float
@@ -283,7 +300,9 @@ def march(mats, load, coef, header, pieces, t0, t1, state, control, stops, at_st
     own = table_buffers(n + 1)
     amp = np.empty((2, n + 1))
     spec = np.empty((3, n + 1))
-    _start_peaks(coef, state, want, t0, peaks)
+    speeds = np.empty((3, 2))
+    c = np.empty(n)
+    _start_peaks(coef, state, want, t0, header, pieces, c, peaks)
     span = t1 - t0
     scale = control[CONTROL_FLOOR]
     t = t0
@@ -308,6 +327,7 @@ def march(mats, load, coef, header, pieces, t0, t1, state, control, stops, at_st
         for q in range(3):
             centre = t + (0.5, 0.25, 0.75)[q] * h
             omega, rate = profile_speed(header, pieces, centre)
+            speeds[q, 0], speeds[q, 1] = omega, rate
             if not _freeze(mats, load, omega, rate, lam[q], vecs[q], static[q]):
                 ok = False
                 fail_t = centre
@@ -326,7 +346,8 @@ def march(mats, load, coef, header, pieces, t0, t1, state, control, stops, at_st
         allowed = tol * max(scale, size) * h / span
         if error <= allowed:
             js = _record_stops(lam, vecs, static, state, mid, t, h, stops, at_stops, js, full)
-            _step_peaks(lam, vecs, static, z, coef, t, h, rtol, want, peaks, own, amp, spec)
+            _step_peaks(lam, vecs, static, z, coef, speeds, c, t, h, rtol, want, peaks, own,
+                        amp, spec)
             scale = max(scale, size)
             for r in range(2):
                 for k in range(n):
@@ -357,7 +378,7 @@ def profile_strikes(lo, hi, system, header, pieces, control, want, strikes, time
     lo, hi : int
         The strikes computed.
     system : tuple
-        (mats (2, n, n), load (n,), coef (2, n), cinv (n, n) = C^-1, table (5, n) the
+        (mats (2, n, n), load (n,), coef (2, 2, n + 1), cinv (n, n) = C^-1, table (5, n) the
         eigenfunction table, model (MODEL_SIZE,) with the hub radius, length and rigid
         factor (its speed field is not read: the speed is the profile's)).
     header, pieces : ndarray

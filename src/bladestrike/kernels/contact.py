@@ -47,9 +47,15 @@ import math
 import numpy as np
 
 from .._jit import kernel
-from .batch import approach_speed, clear_maxima, copy_state, finish_impact
+from .batch import approach_speed, clear_maxima, copy_state, finish_impact, static_shares
 from .free_response import dot
-from .layouts import CONTACT_STIFFNESS, STRIKE_MASS, STRIKE_RESTITUTION, STRIKE_VELOCITY
+from .layouts import (
+    CONTACT_STIFFNESS,
+    STRIKE_LOCATION,
+    STRIKE_MASS,
+    STRIKE_RESTITUTION,
+    STRIKE_VELOCITY,
+)
 from .roots import exp_sum, first_root, stack_buffer
 
 #: Grid steps per period of the fastest contact-phase mode.
@@ -216,9 +222,10 @@ def _start(spec, p, eta0, etadot0, overlap, ydot0, particle):
 
 
 @kernel
-def _rows(spec, p, mass, stiffness, damping, coef, particle):
-    # Rows over the state giving the force on the particle (row 0) and the outputs coef
-    # (rows 1..): contact when ``particle``, else the sticking force.
+def _rows(spec, p, mass, stiffness, damping, coef, shares, particle):
+    # Rows over the state giving the force F on the particle (row 0) and the outputs coef
+    # less share F (rows 1..; the static share of the modes left out, kernels.batch.
+    # static_shares): contact when ``particle``, else the sticking force.
     n = spec.shape[1]
     N = n + 1 if particle else n
     rows = np.zeros((1 + coef.shape[0], 2 * N))
@@ -239,6 +246,8 @@ def _rows(spec, p, mass, stiffness, damping, coef, particle):
     for o in range(coef.shape[0]):
         for k in range(n):
             rows[1 + o, k] = coef[o, k]
+        for j in range(2 * N):
+            rows[1 + o, j] -= shares[o] * rows[0, j]
     return rows
 
 
@@ -273,17 +282,17 @@ def _coefficients(s, w, beta, rows):
 
 @kernel
 def phase_series(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, particle,
-                 coef, tau, out):
+                 coef, shares, tau, out):
     """Linear outputs during a contact (``particle`` True) or sticking phase.
 
     Parameters are those of :func:`contact_phase` and :func:`sticking_phase`; ``coef``
-    has shape (P, n), ``tau`` shape (T,) [s] (times since the phase began, within it),
-    and ``out`` (P, T) is written.
+    has shape (P, n) and ``shares`` (P,), ``tau`` shape (T,) [s] (times since the phase
+    began, within it), and ``out`` (P, T) is written.
     """
     s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0,
                            particle)
     coefs, _ = _coefficients(s, w, beta, _rows(spec, p, mass, stiffness, damping, coef,
-                                               particle))
+                                               shares, particle))
     for o in range(coef.shape[0]):
         for t in range(tau.shape[0]):
             out[o, t] = 0.0
@@ -381,13 +390,13 @@ def _end_state(s, w, beta, p, end, particle, state_out):
 
 @kernel
 def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, particle, coef,
-           horizon, state_out, maxima):
+           shares, horizon, state_out, maxima):
     # One contact or sticking phase: its end, the state there (eta, eta' into state_out)
     # and the output maxima; returns (end, y' and y at the end).
     s, w, beta = _solution(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0,
                            particle)
     coefs, fastest = _coefficients(s, w, beta, _rows(spec, p, mass, stiffness, damping, coef,
-                                                     particle))
+                                                     shares, particle))
     outs = coefs[1:]
     # The end: the first zero of the force (certified, :mod:`bladestrike.kernels.roots`), or
     # the horizon; F = -Re sum (-g_j) exp(s_j t).
@@ -402,7 +411,7 @@ def _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, par
 
 @kernel
 def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0, coef,
-                  horizon, state_out, maxima):
+                  shares, horizon, state_out, maxima):
     """The contact phase of one strike: its end, the state there, and the output maxima.
 
     Parameters
@@ -419,6 +428,9 @@ def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydo
         the approach speed is p . etadot0 - ydot0 > 0.
     coef : ndarray, shape (2, n)
         Output coefficients per rotating mode (tip deflection, root moment).
+    shares : ndarray, shape (2,)
+        Static share of the modes left out per unit force, per output
+        (:func:`bladestrike.kernels.batch.static_shares`): an output is coef . eta - share F.
     horizon : float
         Longest contact followed [s] (the window): a contact still on at the horizon ends
         there.
@@ -438,11 +450,11 @@ def contact_phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydo
     # np.bool_, not a literal True or False (here and in sticking_phase): numba would compile
     # _phase and each of its steps once more for each literal value.
     return _phase(spec, p, mass, stiffness, damping, eta0, etadot0, overlap, ydot0,
-                  np.bool_(True), coef, horizon, state_out, maxima)
+                  np.bool_(True), coef, shares, horizon, state_out, maxima)
 
 
 @kernel
-def sticking_phase(spec, p, mass, eta0, etadot0, coef, horizon, state_out, maxima):
+def sticking_phase(spec, p, mass, eta0, etadot0, coef, shares, horizon, state_out, maxima):
     """The beam carrying the particle until the force on it turns tensile.
 
     Parameters are those of :func:`contact_phase` (``eta0``, ``etadot0``: the state just
@@ -451,43 +463,46 @@ def sticking_phase(spec, p, mass, eta0, etadot0, coef, horizon, state_out, maxim
     when it leaves, p . eta' [m/s] and p . eta [m].
     """
     return _phase(spec, p, mass, 0.0, 0.0, eta0, etadot0, 0.0, 0.0, np.bool_(False), coef,
-                  horizon, state_out, maxima)
+                  shares, horizon, state_out, maxima)
 
 
 @kernel
 def contact_impact(contact, spec, p, mass, restitution, overlap, ydot, eta0, etadot0, coef,
-                   horizon, after, maxima):
+                   shares, horizon, after, maxima):
     """One contact of the particle (relative velocity ydot [m/s], spring pre-compressed by
     ``overlap`` [m]) with the beam in the state (eta0, eta0').
 
-    ``contact`` is a contact parameter array (:mod:`bladestrike.kernels.layouts`); ``after``
-    and ``maxima`` are written as by :func:`contact_phase`. Returns (the duration of the
-    contact [s], the change of the particle's velocity [m/s], the impulse [N s], the gap
-    y - p . eta at its end [m]: negative when the dashpot ended it at a penetration).
+    ``contact`` is a contact parameter array (:mod:`bladestrike.kernels.layouts`); ``shares``
+    as for :func:`contact_phase`, ``after`` and ``maxima`` are written as by it. Returns
+    (the duration of the contact [s], the change of the particle's velocity [m/s], the
+    impulse [N s], the gap y - p . eta at its end [m]: negative when the dashpot ended it
+    at a penetration).
     """
     stiffness = contact[CONTACT_STIFFNESS]
     end, ydot_end, y_end = contact_phase(
         spec, p, mass, stiffness, contact_damping(restitution, stiffness, mass), eta0, etadot0,
-        overlap, ydot, coef, horizon, after, maxima)
+        overlap, ydot, coef, shares, horizon, after, maxima)
     return end, ydot_end - ydot, mass * (ydot_end - ydot), y_end - dot(p, after[0])
 
 
 @kernel
-def contact_strikes(lo, hi, contact, spec, coef, horizon, want, strikes, p, inverse_mass,
-                    ydot, before, after, phase_max, out):
+def contact_strikes(lo, hi, contact, spec, coef, statics, horizon, want, strikes, p,
+                    inverse_mass, ydot, before, after, phase_max, out):
     """Impact stage of a strike batch with the contact model.
 
     As :func:`bladestrike.kernels.pulse.pulse_strikes`, with the contact parameters
     ``contact`` and the maxima during the contact phase (of both outputs, whatever ``want``).
     """
+    shares = np.empty(2)
     for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])
         clear_maxima(phase_max[i])
         end, dv, impulse = 0.0, 0.0, 0.0
         if approach_speed(p[i], before[i, 1], ydot[i]) > 0.0:
+            static_shares(statics, p[i], strikes[STRIKE_LOCATION, i], shares)
             end, dv, impulse, _ = contact_impact(
                 contact, spec, p[i], strikes[STRIKE_MASS, i], strikes[STRIKE_RESTITUTION, i],
-                0.0, ydot[i], before[i, 0], before[i, 1], coef, horizon, after[i],
+                0.0, ydot[i], before[i, 0], before[i, 1], coef, shares, horizon, after[i],
                 phase_max[i])
         finish_impact(out, i, strikes[STRIKE_VELOCITY, i] + dv, impulse, end)
 

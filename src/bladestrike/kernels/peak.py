@@ -102,7 +102,11 @@ In the code, :func:`_peak_search` runs the stages segment by segment: a segment 
 fine intervals whose phasors a table holds; its amplitudes (the C_k exp(s_k t) at its start)
 are advanced from the previous segment by one multiplication and re-anchored with exact
 sin/cos every REANCHOR segments, so that the tables of one segment serve the whole window
-whatever its length (the drift bound is tested on windows of 1e4 periods). Its stored
+whatever its length (the drift bound is tested on windows of 1e4 periods). The sum of the
+moduli of a segment's amplitudes bounds |y| from its start to the window's end, since every
+exp(-sigma_k tau) falls: once it is below the bar M (1 + rtol) + noise / 2 (its own rounding
+allowed for), nothing later can beat the best value and the search ends there (with modal
+damping the high modes fade and this happens; undamped it costs n moduli a segment). Its stored
 candidates are settled by :func:`_resolve` (stages 2 and 3) when the list of CANDIDATES
 fills and at the segment's end. Helpers with one call site are inlined at the IR level
 (``inline_kernel``) and take scalars or the few work arrays (an inlined helper costs an
@@ -797,6 +801,17 @@ def _segment_amplitudes(a, b, spec, head, seg, start, floats):
 
 
 @inline_kernel
+def _envelope_sum(floats, n):
+    # sum_k |A_k exp(s_k t0)| of the segment's amplitudes (start t0), rounding included:
+    # |y(t)| is at most that for every t >= t0, as exp(-sigma_k t) falls (a bound that
+    # decays with the modal damping, module docstring).
+    total = 0.0
+    for k in range(n):
+        total += math.hypot(floats[_SEG_A, k], floats[_SEG_B, k])
+    return total * (1.0 + 4.0 * (n + 1) * _EPS)
+
+
+@inline_kernel
 def _sample(spec, grid, row, modes, floats, lo, hi, width, samples, which, top):
     # Samples of the modes 0..modes-1 at the points lo..hi of the grid table's rows row + k
     # and row + modes + k (exp(s_k t_j): real, imaginary parts), in single precision into
@@ -1004,9 +1019,7 @@ def _peak_search(a, b, spec, duration, rtol, tables, work):
         for k in range(n):
             y0 += a[k]
         return abs(y0), 0.0, 1
-    h = head[1, 0]
-    intervals = int(head[1, 1])
-    g = int(head[1, 2])
+    h, intervals, g = head[1, 0], int(head[1, 1]), int(head[1, 2])
     noise = ROUNDOFF_FACTOR * n * _EPS * d0
     sums = (d0, d1, d2, d3)
     hermite, _ = _allowance(spec, floats, n, h)
@@ -1024,6 +1037,8 @@ def _peak_search(a, b, spec, duration, rtol, tables, work):
         j0 = seg * g
         m = min(g, intervals - j0)
         _segment_amplitudes(a, b, spec, head, seg, j0 * h, floats)
+        if best >= 0.0 and _envelope_sum(floats, n) <= best * (1.0 + rtol) + 0.5 * noise:
+            break                     # damped: nothing from here on can beat the best
         # Blocks of a segment, one sampling site for all (each inlined copy of it costs
         # compilation time): with a coarse level, block -2 samples its points and block -1
         # the two coarse intervals at the largest low-part sample (for an early best value,

@@ -55,7 +55,7 @@ import math
 import numpy as np
 
 from .._jit import inline_kernel, kernel
-from .batch import approach_speed, clear_maxima, copy_state, finish_impact
+from .batch import approach_speed, clear_maxima, copy_state, finish_impact, static_shares
 from .free_response import free_mode
 from .layouts import (
     PULSE_ASPECT,
@@ -63,6 +63,7 @@ from .layouts import (
     PULSE_DURATION,
     PULSE_RECT,
     PULSE_SHAPE,
+    STRIKE_LOCATION,
     STRIKE_MASS,
     STRIKE_RESTITUTION,
     STRIKE_VELOCITY,
@@ -125,14 +126,17 @@ def _mode_response(shape, sigma, omega, width, force, t):
 
 
 @kernel
-def _output(spec, p, eta0, etadot0, shape, width, force, coef, t):
-    # A linear output (coef . eta) at time t within the pulse.
+def _output(spec, p, eta0, etadot0, shape, width, force, coef, share, t):
+    # A linear output (coef . eta) at time t within the pulse, less the static share of the
+    # modes left out times the force (module docstring).
     y = 0.0
     for k in range(spec.shape[1]):
         free, _ = free_mode(spec, k, eta0[k], etadot0[k], t)
         forced, _ = _mode_response(shape, spec[1, k], spec[2, k], width, force, t)
         y += coef[k] * (free - p[k] * forced)
-    return y
+    if shape == PULSE_RECT:
+        return y - share * force
+    return y - share * force * math.sin(math.pi * t / width)
 
 
 @inline_kernel
@@ -143,9 +147,9 @@ def _envelope(spec, k, eta, etadot):
 
 
 @kernel
-def _phase_bound(spec, p, c, impulse, end, eta0, etadot0):
-    # At most |c . eta(t)| over the pulse's [0, end] (module docstring).
-    total = 0.0
+def _phase_bound(spec, p, c, share, force, impulse, end, eta0, etadot0):
+    # At most |c . eta(t) - share F(t)| over the pulse's [0, end] (module docstring).
+    total = abs(share) * force
     for k in range(spec.shape[1]):
         total += abs(c[k]) * (_envelope(spec, k, eta0[k], etadot0[k])
                               + abs(p[k]) * impulse * min(end, 1.0 / spec[2, k]))
@@ -170,8 +174,8 @@ def _free_floor(spec, c, state, span):
 
 
 @kernel
-def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, want, free_end,
-                state_out, maxima):
+def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, horizon, want,
+                free_end, state_out, maxima):
     """The pulse phase of one strike: the state at its end and the output maxima.
 
     Parameters
@@ -190,6 +194,9 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, wa
         Modal state at the start of the pulse.
     coef : ndarray, shape (2, n)
         Output coefficients (tip deflection, root moment).
+    shares : ndarray, shape (2,)
+        Static share of the modes left out per unit force, per output
+        (:func:`bladestrike.kernels.batch.static_shares`): an output is coef . eta - share F.
     horizon : float
         End of the observation window [s]: a pulse longer than it is followed to there.
     want : ndarray of bool, shape (2,)
@@ -226,14 +233,15 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, wa
         c = coef[o]
         maxima[o, 0] = 0.0
         maxima[o, 1] = 0.0
-        if not want[o] or (free_end > end and _phase_bound(spec, p, c, impulse, end, eta0,
-                                                           etadot0)
+        share = shares[o]
+        if not want[o] or (free_end > end and _phase_bound(spec, p, c, share, force, impulse,
+                                                           end, eta0, etadot0)
                            < PRUNE_SHARE * _free_floor(spec, c, state_out, free_end - end)):
             continue
         best = -1.0
         tbest = 0.0
         for j in range(steps + 1):
-            v = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, j * h))
+            v = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, j * h))
             if v > best:
                 best = v
                 tbest = j * h
@@ -241,19 +249,19 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, wa
         hi = min(end, tbest + h)
         x1 = hi - golden * (hi - lo)
         x2 = lo + golden * (hi - lo)
-        f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, x1))
-        f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, x2))
+        f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x1))
+        f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x2))
         for _ in range(GOLDEN_STEPS):
             if f1 > f2:
                 hi = x2
                 x2, f2 = x1, f1
                 x1 = hi - golden * (hi - lo)
-                f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, x1))
+                f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x1))
             else:
                 lo = x1
                 x1, f1 = x2, f2
                 x2 = lo + golden * (hi - lo)
-                f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, x2))
+                f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x2))
         for x, f in ((x1, f1), (x2, f2)):
             if f > best:
                 best = f
@@ -264,21 +272,23 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, horizon, wa
 
 
 @kernel
-def pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, tau, out):
-    """Linear outputs during a pulse at times ``tau`` (within [0, T]); out (P, T) written."""
+def pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, tau, out):
+    """Linear outputs during a pulse at times ``tau`` (within [0, T]); out (P, T) written
+    (``shares`` (P,) as for :func:`pulse_phase`)."""
     force = _peak_force(shape, impulse, width)
     for o in range(coef.shape[0]):
         for t in range(tau.shape[0]):
-            out[o, t] = _output(spec, p, eta0, etadot0, shape, width, force, coef[o], tau[t])
+            out[o, t] = _output(spec, p, eta0, etadot0, shape, width, force, coef[o],
+                                shares[o], tau[t])
 
 
 @kernel
-def pulse_impact(pulse, spec, p, mass, restitution, relative, eta0, etadot0, coef, horizon,
-                 want, free_end, after, maxima):
+def pulse_impact(pulse, spec, p, mass, restitution, relative, eta0, etadot0, coef, shares,
+                 horizon, want, free_end, after, maxima):
     """One soft-body strike of approach speed ``relative`` > 0 [m/s] from (eta0, eta0').
 
-    ``pulse`` is a pulse parameter array (:mod:`bladestrike.kernels.layouts`); ``want``,
-    ``free_end``, ``after`` and ``maxima`` as for :func:`pulse_phase`, which writes the
+    ``pulse`` is a pulse parameter array (:mod:`bladestrike.kernels.layouts`); ``shares``,
+    ``want``, ``free_end``, ``after`` and ``maxima`` as for :func:`pulse_phase`, which writes the
     last two. Returns (the end of the pulse [s], the change of the particle's velocity [m/s],
     the impulse [N s]).
     """
@@ -286,30 +296,33 @@ def pulse_impact(pulse, spec, p, mass, restitution, relative, eta0, etadot0, coe
     width = pulse_width(pulse[PULSE_DURATION], mass, pulse[PULSE_DENSITY], pulse[PULSE_ASPECT],
                         relative)
     end = pulse_phase(spec, p, int(pulse[PULSE_SHAPE]), width, impulse, eta0, etadot0, coef,
-                      horizon, want, free_end, after, maxima)
+                      shares, horizon, want, free_end, after, maxima)
     return end, (1.0 + restitution) * relative, impulse
 
 
 @kernel
-def pulse_strikes(lo, hi, pulse, spec, coef, horizon, want, strikes, p, inverse_mass, ydot,
-                  before, after, phase_max, out):
+def pulse_strikes(lo, hi, pulse, spec, coef, statics, horizon, want, strikes, p, inverse_mass,
+                  ydot, before, after, phase_max, out):
     """Impact stage of a strike batch with the pulse model.
 
     As :func:`bladestrike.kernels.restitution.restitution_strikes`, with the pulse parameters
-    ``pulse``, the modal spectrum ``spec``, the output coefficients ``coef`` (2, n), the
-    horizon [s] to which a pulse is followed, and ``phase_max`` (N, 2, 2) written with the
-    maxima during the pulse of the outputs in ``want`` that can beat the free phase's
+    ``pulse``, the modal spectrum ``spec``, the output coefficients ``coef`` (2, n) and their
+    static weights ``statics`` (2, n + 1) (:func:`bladestrike.kernels.batch.static_shares`),
+    the horizon [s] to which a pulse is followed, and ``phase_max`` (N, 2, 2) written with
+    the maxima during the pulse of the outputs in ``want`` that can beat the free phase's
     (pruned: :func:`pulse_phase`).
     """
+    shares = np.empty(2)
     for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])
         clear_maxima(phase_max[i])
         relative = approach_speed(p[i], before[i, 1], ydot[i])
         end, dv, impulse = 0.0, 0.0, 0.0
         if relative > 0.0:
+            static_shares(statics, p[i], strikes[STRIKE_LOCATION, i], shares)
             end, dv, impulse = pulse_impact(
                 pulse, spec, p[i], strikes[STRIKE_MASS, i], strikes[STRIKE_RESTITUTION, i],
-                relative, before[i, 0], before[i, 1], coef, horizon, want, horizon, after[i],
-                phase_max[i])
+                relative, before[i, 0], before[i, 1], coef, shares, horizon, want, horizon,
+                after[i], phase_max[i])
         finish_impact(out, i, strikes[STRIKE_VELOCITY, i] + dv, impulse, end)
 

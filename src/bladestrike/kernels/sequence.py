@@ -67,7 +67,7 @@ import math
 import numpy as np
 
 from .._jit import inline_kernel, kernel
-from .batch import approach_speed, clear_maxima, copy_state
+from .batch import approach_speed, clear_maxima, copy_state, static_shares
 from .contact import contact_damping, contact_impact, sticking_phase
 from .free_response import amplitudes, dot, free_state, vibration_energy
 from .layouts import (
@@ -184,7 +184,7 @@ def _raise_peak(tally, w, peak, time):
 
 @kernel
 def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap, eta, etadot,
-                 coef, horizon, after, maxima):
+                 coef, shares, horizon, after, maxima):
     """One impact of a particle on the beam in its current state, by the chosen model.
 
     Parameters
@@ -208,6 +208,9 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
         Modal state at the start of the impact.
     coef : ndarray, shape (2, n)
         Output coefficients (tip deflection, root moment).
+    shares : ndarray, shape (2,)
+        Their static shares per unit force at the point
+        (:func:`bladestrike.kernels.batch.static_shares`), added while a force acts.
     horizon : float
         Longest impact phase followed [s].
     after : ndarray, shape (2, n)
@@ -236,7 +239,8 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
     if code == CODE_CONTACT:
         contact = impact[IMPACT_CONTACT_FIELDS:IMPACT_CONTACT_FIELDS + CONTACT_SIZE]
         end, dv, impulse, gap = contact_impact(contact, spec, p, mass, restitution, overlap,
-                                               ydot, eta, etadot, coef, horizon, after, maxima)
+                                               ydot, eta, etadot, coef, shares, horizon,
+                                               after, maxima)
         return end, dv, impulse, gap
     if code == CODE_PULSE:
         pulse = impact[IMPACT_PULSE_FIELDS:IMPACT_PULSE_FIELDS + PULSE_SIZE]
@@ -245,7 +249,8 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
         # kernels a second time.)
         both = np.ones(2, dtype=np.bool_)
         end, dv, impulse = pulse_impact(pulse, spec, p, mass, restitution, relative, eta,
-                                        etadot, coef, horizon, both, 0.0, after, maxima)
+                                        etadot, coef, shares, horizon, both, 0.0, after,
+                                        maxima)
         return end, dv, impulse, 0.0
     dv, impulse = restitution_impact(p, inverse_mass, mass, restitution, relative, after)
     return 0.0, dv, impulse, 0.0
@@ -402,13 +407,13 @@ def _arrive(model, follow, vectors, table, strikes, i, q, t, p, particles, modal
 
 
 @kernel
-def _impact(impact, spec, coef, sticking, p, inverse_mass, mass, restitution, ydot, relative,
-            overlap, end, modal, phase_max):
+def _impact(impact, spec, coef, shares, sticking, p, inverse_mass, mass, restitution, ydot,
+            relative, overlap, end, modal, phase_max):
     """One contact of a particle with the beam, by the impact model or by sticking.
 
     Parameters
     ----------
-    impact, spec, coef
+    impact, spec, coef, shares
         As :func:`impact_phase`.
     sticking : bool
         The impact is plastic and the beam carries the particle
@@ -448,18 +453,18 @@ def _impact(impact, spec, coef, sticking, p, inverse_mass, mass, restitution, yd
         impulse, dv = restitution_impulse(relative, 0.0, mass, 0.0, inverse_mass)
         for k in range(p.shape[0]):
             etadot[k] -= impulse * p[k]
-        phase, ydot_end, _ = sticking_phase(spec, p, mass, eta, etadot, coef, end, after,
-                                            phase_max)
+        phase, ydot_end, _ = sticking_phase(spec, p, mass, eta, etadot, coef, shares, end,
+                                            after, phase_max)
         return phase, ydot_end, impulse + mass * (ydot_end - ydot - dv), 0.0
     phase, dv, impulse, gap = impact_phase(impact, spec, p, inverse_mass, mass, restitution,
-                                           ydot, overlap, eta, etadot, coef, end, after,
-                                           phase_max)
+                                           ydot, overlap, eta, etadot, coef, shares, end,
+                                           after, phase_max)
     return phase, ydot + dv, impulse, gap
 
 
 @kernel
-def _meet(impact, follow, spec, coef, strikes, i, q, t, duration, p, particles, flags, modal,
-          phase_max, tally):
+def _meet(impact, follow, spec, coef, statics, strikes, i, q, t, duration, p, particles, flags,
+          modal, phase_max, tally):
     """Particle q (strike i) meets the beam at t [s]: a contact, or none.
 
     A point that does not approach (an arrival behind a receding point, or a graze)
@@ -498,7 +503,9 @@ def _meet(impact, follow, spec, coef, strikes, i, q, t, duration, p, particles, 
     span = (min(duration, limit) if recontact else duration) - t
     sticking = recontact and int(impact[IMPACT_CODE]) == CODE_RESTITUTION \
         and (e == 0.0 or relative <= CHATTER * particles[PARTICLE_FIRST, q])
-    phase, ydot, impulse, gap = _impact(impact, spec, coef, sticking, point,
+    shares = np.empty(2)
+    static_shares(statics, point, strikes[STRIKE_LOCATION, i], shares)
+    phase, ydot, impulse, gap = _impact(impact, spec, coef, shares, sticking, point,
                                         particles[PARTICLE_INVERSE_MASS, q], mass, e, v,
                                         relative, overlap, span, modal, phase_max)
     if sticking and phase >= span and t + phase >= limit:
@@ -602,7 +609,7 @@ def _realization(r, model, impact, follow, modes, strikes, starts, window, resul
     Parameters as :func:`sequence_realizations`; ``work`` holds the range's buffers
     (:func:`_range_buffers`).
     """
-    vectors, table, spec, coef = modes
+    vectors, table, spec, coef, statics = modes
     duration, rtol, want, tables = window
     out, per_strike, times, final = results
     p, particles, flags, modal, series, phase_max, stack, peak_work, own = work
@@ -649,7 +656,7 @@ def _realization(r, model, impact, follow, modes, strikes, starts, window, resul
             _arrive(model, follow, vectors, table, strikes, nxt, q, t, p, particles, modal,
                     per_strike)
             nxt += 1
-        met, phase, impulse, gap = _meet(impact, follow, spec, coef, strikes, j0 + q, q, t,
+        met, phase, impulse, gap = _meet(impact, follow, spec, coef, statics, strikes, j0 + q, q, t,
                                          duration, p, particles, flags, modal, phase_max, tally)
         if met == NO_APPROACH:
             idle_events += 1
@@ -703,10 +710,11 @@ def sequence_realizations(lo, hi, model, impact, follow, modes, strikes, starts,
         Re-contact on or off, the rotation angle [rad] for which a particle is followed
         after its first impact, the largest number of contacts per particle.
     modes : tuple
-        (vectors, table, spec, coef): the M-orthonormal rotating modes V (n, n), the
-        eigenfunction table (5, n) (:func:`bladestrike.model.modes.mode_table`), the modal
-        spectrum (3, n) (:func:`bladestrike.kernels.free_response.spectrum`) and the output
-        coefficients (2, n): tip deflection, root moment.
+        (vectors, table, spec, coef, statics): the M-orthonormal rotating modes V (n, n),
+        the eigenfunction table (5, n) (:func:`bladestrike.model.modes.mode_table`), the
+        modal spectrum (3, n) (:func:`bladestrike.kernels.free_response.spectrum`), the
+        output coefficients (2, n): tip deflection, root moment, and their static weights
+        (2, n + 1) (:func:`bladestrike.kernels.batch.static_shares`).
     strikes : ndarray, shape (SEQUENCE_STRIKE_ROWS, S)
         Rows STRIKE_* (location, mass, restitution, particle velocity, arrival time in the
         window [s]); the strikes of realization r are the columns

@@ -22,6 +22,7 @@ import numpy as np
 from .. import validation
 from .beam import Beam
 from .blade import Blade
+from .force_summation import root_moment
 from .modes import mode_shapes
 from .quadrature import Quadratures, quadratures
 
@@ -47,8 +48,11 @@ class RotatingSolution:
     tip_coefficients : ndarray, shape (n,)
         Tip deflection per unit modal coordinate, phi(L)^T V [m kg^-1/2].
     root_moment_coefficients : ndarray, shape (n,)
-        Root bending moment per unit modal coordinate, EI(0) phi''(0)^T V [N m kg^-1/2]
-        (EI(0): the root's bending stiffness in the solution's direction).
+        Root bending moment per unit modal coordinate by force summation [N m kg^-1/2]
+        (:func:`bladestrike.model.force_summation.root_moment`: the outboard inertial and
+        centrifugal loads, which converge like the deflection; while a force acts, its
+        static share of the modes left out is added, :func:`~bladestrike.model.
+        force_summation.root_static_weights`).
     """
 
     quad: Quadratures
@@ -140,11 +144,10 @@ def _solve(quad, omega, direction):
             f"({direction}, hub_radius = {beam.hub_radius:g} m, lowest eigenvalue "
             f"{eigval[0]:.4g} [rad^2/s^2]): the linear model is unstable here; use a hub_radius "
             f"and omega for which the centrifugal stiffening stays positive")
-    L = quad.beam.length
-    ends = mode_shapes(quad.n, np.array([0.0, 1.0]))
-    tip = ends[0, :, 1] @ vectors
-    root = quad.root_stiffness / L**2 * ends[2, :, 0] @ vectors
-    arrays = (K, np.sqrt(eigval), vectors, tip, root)
+    frequencies = np.sqrt(eigval)
+    tip = mode_shapes(quad.n, np.array([1.0]))[0, :, 0] @ vectors
+    root = root_moment(quad, omega, direction, frequencies, vectors)
+    arrays = (K, frequencies, vectors, tip, root)
     for a in arrays:
         a.setflags(write=False)
     return RotatingSolution(quad, omega, direction, *arrays)

@@ -20,7 +20,7 @@ from ..outputs import SEARCHES, SPAN_SEARCHES, kernel_columns
 from ..validation import DEFAULT_PARTICLE_VELOCITY, DEFAULT_WINDOW
 from . import location_table
 from .checks import checked_column, validate_strikes
-from .free_response import model_array, output_coefficients
+from .free_response import model_array, output_coefficients, output_statics
 from .options import StrikeOptions
 from .spanwise import station_coefficients
 from .threads import on_threads
@@ -236,8 +236,9 @@ def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, ou
              np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
              np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
     impact_stage = _IMPACT_STAGES[impact.kind]
-    impact_args = (impact.stage_array(), spec, coef, window, want, strikes, p, inverse_mass,
-                   ydot, before, after, phase_max, rows)
+    statics = () if impact.kind == "restitution" else (output_statics(solution),)
+    impact_args = (impact.stage_array(), spec, coef, *statics, window, want, strikes, p,
+                   inverse_mass, ydot, before, after, phase_max, rows)
     finish = (spec, coef, window, rtol, want, after, phase_max, rows, modal, tables, loc_table)
 
     def stages(lo, hi):

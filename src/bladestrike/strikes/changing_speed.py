@@ -35,8 +35,9 @@ from ..kernels.changing_speed import (
     march,
     profile_strikes,
 )
+from ..model.beam import Beam
 from ..model.modes import mode_shapes, mode_table
-from ..model.quadrature import quadratures
+from ..model.quadrature import quadratures, span_nodes
 from ..model.rotating import rotating_solution, stiffness_matrix
 from ..model.speed_profiles import check_profile
 from ..model.stretch import tip_stretch
@@ -59,7 +60,7 @@ def system_arrays(beam, n, direction):
     Returns
     -------
     tuple
-        (mats (2, n, n), load (n,), coef (2, n), cinv (n, n), table (5, n), model), and
+        (mats (2, n, n), load (n,), coef (2, 2, n + 1), cinv (n, n), table (5, n), model), and
         the static load norm sqrt(g^T A0^-1 g) [kg^1/2 m] (the energy norm of the static
         response per unit omega_dot at rest).
     """
@@ -74,8 +75,9 @@ def system_arrays(beam, n, direction):
     else:
         load = np.zeros(n)
     L = beam.length
-    ends = mode_shapes(n, np.array([0.0, 1.0]))
-    coef = np.stack([cinv @ ends[0, :, 1], cinv @ (quad.root_stiffness / L**2 * ends[2, :, 0])])
+    coef = np.zeros((2, 2, n + 1))
+    coef[0, 0, :n] = cinv @ mode_shapes(n, np.array([1.0]))[0, :, 0]
+    coef[1] = _root_moment_coefficients(beam, quad, cinv, mats, load, direction)
     model = np.zeros(layouts.MODEL_SIZE)
     model[layouts.MODEL_HUB_RADIUS] = beam.hub_radius
     model[layouts.MODEL_LENGTH] = L
@@ -84,6 +86,28 @@ def system_arrays(beam, n, direction):
     arrays = tuple(np.ascontiguousarray(a) for a in (mats, load, coef, cinv, mode_table(n),
                                                      model))
     return arrays, static
+
+
+def _root_moment_coefficients(beam, quad, cinv, mats, load, direction):
+    # The root moment by force summation (bladestrike.model.force_summation) at speed
+    # omega and rate omega_dot, in p = C^T q: (c0 + omega^2 c2) . p + omega_dot c3, shape
+    # (2, n + 1) as the kernel reads it (kernels.changing_speed). With e = C^-1 P1,
+    # M(0) = int x f - P1 . q'' - omega^2 (r P0 + P1 - s P1) . q, M q'' = -K q - omega_dot
+    # (r P0 + P1), and the Euler load f = -omega_dot rho (r + x) chordwise:
+    #   c0 = A0 e,  c2 = A2 e - C^-1 (r P0 + P1 - s P1),  c3 = e . g - int rho x (r + x).
+    r = beam.hub_radius
+    chordwise = direction == "chordwise"
+    e = cinv @ quad.rho_x_phi
+    out = np.zeros((2, e.size + 1))
+    out[0, :-1] = mats[0] @ e
+    out[1, :-1] = mats[1] @ e - cinv @ (r * quad.rho_phi + quad.rho_x_phi
+                                        - (quad.rho_x_phi if chordwise else 0.0))
+    if chordwise:
+        span, rho = (np.array([0.0, beam.length]), np.full(2, beam.rho)) \
+            if isinstance(beam, Beam) else (beam.stations("span"), beam.stations("rho"))
+        x, w, _ = span_nodes(span, 1)          # exact for the cubic rho x (r + x)
+        out[0, -1] = e @ load - np.sum(w * np.interp(x, span, rho) * x * (r + x))
+    return out
 
 
 def profile_strike_many(beam, n, profile, location, mass, restitution,
@@ -241,4 +265,4 @@ def integrated_strikes(beam, n, direction, profile, location, mass, restitution,
     if "tip" in peaks:
         result["linear_validity_exceeded"] = result["max_tip_deflection"] > \
             options.linear_limit * beam.length
-    return result, before[:, 0] @ system[2][0]
+    return result, before[:, 0] @ system[2][0, 0, :-1]

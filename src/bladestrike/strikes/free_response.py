@@ -7,6 +7,7 @@ import numpy as np
 from .. import validation
 from ..kernels import layouts
 from ..kernels.free_response import evaluate_series, spectrum
+from ..model.force_summation import root_static_weights
 from ..validation import DEFAULT_DAMPING
 from .threads import on_threads
 
@@ -15,6 +16,17 @@ def output_coefficients(solution):
     """Kernel output coefficients, shape (2, n): tip deflection, root moment."""
     return np.ascontiguousarray(np.vstack([solution.tip_coefficients,
                                            solution.root_moment_coefficients]))
+
+
+def output_statics(solution):
+    """Static weights of the kernel outputs, shape (2, n + 1)
+    (:func:`bladestrike.kernels.batch.static_shares`): none for the tip deflection, whose
+    modes converge fast; for the root moment the force summation's w and the lever arm
+    (:func:`bladestrike.model.force_summation.root_static_weights`)."""
+    statics = np.zeros((2, solution.n + 1))
+    statics[1, :-1] = root_static_weights(solution)
+    statics[1, -1] = 1.0
+    return statics
 
 
 def solution_spectrum(solution, damping=DEFAULT_DAMPING):

@@ -6,7 +6,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import validation
+from ..model.force_summation import root_static_weights
 from ..model.impact import ImpactModel
+from ..model.modes import mode_shapes
 from ..model.rotating import RotatingSolution
 from .free_response import response_series
 from .sequence import sequence_many
@@ -92,7 +94,17 @@ class StrikeResult:
     recontact_truncated: bool = False
     sequence: dict = None
 
-    def _series(self, coef, t):
+    def _root_share(self):
+        # The root moment's static share of the modes left out per unit force at the
+        # strike's point (kernels.batch.static_shares), added while a force acts.
+        solution = self.solution
+        point = mode_shapes(solution.n, np.array([self.location / solution.beam.length]))
+        return self.location - (point[0][:, 0] @ solution.vectors) @ root_static_weights(
+            solution)
+
+    def _series(self, coef, t, shares=None):
+        # Outputs coef . eta (less share F while a force acts; shares (P,), default 0) at
+        # absolute times t.
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if t.ndim != 1 or not np.all(np.isfinite(t)):
             raise ValueError("t must be a finite scalar or 1-d array of times [s]")
@@ -117,7 +129,8 @@ class StrikeResult:
         if during.any():
             part = np.empty((coef.shape[0], int(during.sum())))
             series, args = self.phase
-            series(*args, np.array(coef, dtype=float),
+            shares = np.zeros(coef.shape[0]) if shares is None else np.asarray(shares, float)
+            series(*args, np.array(coef, dtype=float), shares,
                    np.ascontiguousarray(tau[during]), part)
             out[:, during] = part
         return out
@@ -127,8 +140,12 @@ class StrikeResult:
         return self._series(self.solution.tip_coefficients[None, :], t)[0]
 
     def root_moment(self, t):
-        """Root bending moment EI u2''(0, t) [N m] at absolute times ``t`` [s]."""
-        return self._series(self.solution.root_moment_coefficients[None, :], t)[0]
+        """Root bending moment EI u2''(0, t) [N m] at absolute times ``t`` [s], by force
+        summation (:mod:`bladestrike.model.force_summation`). For a re-contact sequence,
+        while a contact is on, the modal sum alone: without the static share of the modes
+        left out that the sequence's maxima include."""
+        return self._series(self.solution.root_moment_coefficients[None, :], t,
+                            [self._root_share()])[0]
 
     def series(self, samples_per_period=validation.SERIES_SAMPLES_PER_PERIOD):
         """Tip deflection and root moment over the window, sampled finely enough to resolve
@@ -156,7 +173,7 @@ class StrikeResult:
         t = self.time + np.linspace(0.0, self.window, steps + 1)
         coef = np.stack([self.solution.tip_coefficients,
                          self.solution.root_moment_coefficients])
-        tip, moment = self._series(coef, t)
+        tip, moment = self._series(coef, t, [0.0, self._root_share()])
         return {"t": t, "tip_deflection": tip, "root_moment": moment}
 
     def shape(self, x, t):

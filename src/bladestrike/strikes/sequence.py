@@ -13,7 +13,7 @@ from ..outputs import STRIKE_COLUMNS, kernel_columns
 from ..validation import DEFAULT_PARTICLE_VELOCITY, DEFAULT_WINDOW
 from .batch import PEAKS, result_columns
 from .checks import checked_column, validate_strikes
-from .free_response import model_array, output_coefficients
+from .free_response import model_array, output_coefficients, output_statics
 from .options import StrikeOptions
 from .threads import on_threads
 
@@ -107,7 +107,7 @@ def sequence_many(solution, starts, arrival, location, mass, restitution,
     times = np.empty((count, int(contact_times)))
     final = np.empty((count if final_state else 0, 2, solution.n))
     modes = (np.ascontiguousarray(solution.vectors), mode_table(solution.n), spec,
-             output_coefficients(solution))
+             output_coefficients(solution), output_statics(solution))
     searched = (window, options.peak_rtol, np.array([p in peaks for p in PEAKS]),
                 peak_tables(spec, window))
     on_threads(count, sequence_realizations, model_array(solution), impact.array(),

@@ -4,35 +4,29 @@ With u(x, t) = phi(x) . V eta(t) (:mod:`bladestrike.model.rotating`; primes d/dx
 of one strike's free response are linear in the rotating modal coordinates eta:
 
     bending moment   M(x, t) = EI(x) u''(x, t)                  [N m]
-    bending strain   eps(x, t) = c(x) u''(x, t)                 [1]  (c: extreme fibre)
-    bending stress   s(x, t) = E(x) c(x) u''(x, t)              [Pa] (E: the fibre's modulus)
-    root shear       Q(0, t) = (EI u'')'(0, t)
-                             = (EI'(0) phi''(0) + EI(0) phi'''(0)) . V eta(t)   [N]
+    bending strain   eps(x, t) = c(x) u''(x, t) = c M / EI      [1]  (c: extreme fibre)
+    bending stress   s(x, t) = E(x) c(x) u''(x, t) = E c M / EI [Pa] (E: the fibre's modulus)
+    root shear       Q(0, t) = (EI u'')'(0, t)                  [N]
 
-so each is a row of output coefficients per station, shape (S, n), and its maximum over
-the window is the certified peak search of :func:`bladestrike.kernels.peak.peak_abs` at
-every station (:func:`bladestrike.kernels.spanwise.station_peaks`). The span is resolved
-at :func:`span_stations`: the table's breakpoints (where EI and c have kinks) and a uniform
+with M and Q by force summation (:mod:`bladestrike.model.force_summation`: the outboard
+inertial and centrifugal loads, whose modal weights converge like the deflection), so each
+is a row of output coefficients per station, shape (S, n), and its maximum over the window
+is the certified peak search of :func:`bladestrike.kernels.peak.peak_abs` at every station
+(:func:`bladestrike.kernels.spanwise.station_peaks`). The span is resolved at
+:func:`span_stations`: the table's breakpoints (where EI and c have kinks) and a uniform
 grid of max(64, 4 n) intervals. Between stations the maximum is not searched: the
 spanwise resolution is stated and measured in docs/blades.md.
 
-The stress M c / I = E c u'' needs E (or I) besides EI and c: a blade table or ElastoDyn
-file does not hold it, so the stress is computed where the blade gives ``youngs_modulus``
-(:class:`bladestrike.model.blade.Blade`). E c is linear times linear between stations; the
-stations take it exactly.
-
-The root shear is the direct form, the modal sum of (EI u'')' at the root (EI linear
-between stations: EI'(0) is the first interval's slope). For the cantilever basis
-phi_i''(0) = 2 b_i^2 / L^2 and phi_i'''(0) = -2 sigma_i b_i^3 / L^3 exactly (b_i, sigma_i
-of :func:`bladestrike.model.modes.mode_table`); tests hold it to the inertial form
-Q(0) = -int rho u_tt dx of the stationary uniform beam, where the two are equal mode by mode.
+The stress E c u'' needs E (or I) besides EI and c: a blade table or ElastoDyn file does
+not hold it, so the stress is computed where the blade gives ``youngs_modulus``
+(:class:`bladestrike.model.blade.Blade`). E c / EI is taken at the stations exactly.
 """
 
 import numpy as np
 
 from ..model.beam import Beam
 from ..model.blade import SECTION_PROPERTIES, section_check
-from ..model.modes import mode_shapes, mode_table
+from ..model.force_summation import moment_coefficients, root_shear_coefficients
 
 #: Fewest uniform intervals of the spanwise grid, added to a table's breakpoints.
 SPAN_INTERVALS = 64
@@ -65,6 +59,10 @@ def _property(beam, name, x):
 def station_coefficients(solution, kind):
     """Output coefficients of one spanwise output at its stations.
 
+    The moment is the force summation of :mod:`bladestrike.model.force_summation`, the
+    strain and the stress are that moment times c / EI and E c / EI, and the root shear
+    is the same module's inertial form.
+
     Parameters
     ----------
     solution : RotatingSolution
@@ -78,22 +76,15 @@ def station_coefficients(solution, kind):
         Output per unit rotating modal coordinate: [N m kg^-1/2] (moment), [kg^-1/2]
         (strain), [Pa kg^-1/2] (stress), [N kg^-1/2] (shear).
     """
-    beam = solution.beam
-    L = beam.length
-    direction = solution.direction
     if kind == "shear":
-        table = mode_table(solution.n)
-        b, sigma = table[0], table[1]
-        x = np.array([0.0, beam.length]) if isinstance(beam, Beam) else \
-            beam.stations("span")[:2]
-        stiffness = _property(beam, f"EI_{direction}", x)
-        slope = (stiffness[1] - stiffness[0]) / (x[1] - x[0])
-        row = slope * 2.0 * b**2 / L**2 - stiffness[0] * 2.0 * sigma * b**3 / L**3
-        return np.zeros(1), np.ascontiguousarray((row @ solution.vectors)[None])
+        return np.zeros(1), np.ascontiguousarray(root_shear_coefficients(solution)[None])
+    beam = solution.beam
+    direction = solution.direction
     x = span_stations(beam, solution.n)
     section_check(beam, direction, kind)
     scale = np.ones(x.shape)
-    for name in SECTION_PROPERTIES.get(kind, ("EI_{}",)):
-        scale = scale * _property(beam, name.format(direction), x)
-    curvature = mode_shapes(solution.n, x / L)[2].T / L**2
-    return x, np.ascontiguousarray((scale[:, None] * curvature) @ solution.vectors)
+    if kind in SECTION_PROPERTIES:
+        scale = scale / _property(beam, f"EI_{direction}", x)
+        for name in SECTION_PROPERTIES[kind]:
+            scale = scale * _property(beam, name.format(direction), x)
+    return x, np.ascontiguousarray(scale[:, None] * moment_coefficients(solution, x))
