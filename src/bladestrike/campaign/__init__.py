@@ -15,6 +15,7 @@ from .evaluations import read_probability
 from .parquet import (
                       campaign_exposure,
                       campaign_files,
+                      campaign_mode_count,
                       campaign_provenance,
                       campaign_sampler,
                       is_complete,
@@ -27,5 +28,5 @@ from .run import DEFAULT_CHUNK, run_campaign
 
 __all__ = ["run_campaign", "read_campaign", "read_strikes", "compute_rows", "is_complete",
            "is_sequence", "campaign_sampler", "campaign_exposure", "campaign_provenance",
-           "read_probability", "campaign_files",
+           "read_probability", "campaign_files", "campaign_mode_count",
            "DEFAULT_CHUNK"]

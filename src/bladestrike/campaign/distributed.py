@@ -15,6 +15,7 @@ for every later one.
 """
 
 import functools
+import json
 import os
 import time
 
@@ -46,13 +47,15 @@ def parse_scheduler(text):
 
 
 @functools.lru_cache(maxsize=8)
-def _scene_and_schema(text, base, seed, strikes):
+def _scene_and_schema(text, base, seed, strikes, mode_record):
     # Parsed once per worker process and campaign, not once per chunk; base: the directory
-    # of the scene's relative file paths (a blade table).
+    # of the scene's relative file paths (a blade table); mode_record: the JSON of the mode
+    # count that the client chose for modes = "auto" (None otherwise).
     from ..scene.parsing import parse_scene
+    from .mode_count import resolve_modes
     from .parquet import arrow_schema
 
-    scene = parse_scene(text, base)
+    scene = resolve_modes(parse_scene(text, base), mode_record)
     return scene, arrow_schema(scene, seed, strikes)
 
 
@@ -60,11 +63,14 @@ def _scene_and_schema(text, base, seed, strikes):
 _FIRST = {"done": False}
 
 
-def chunk_task(scene_text, base, seed, strikes, chunk_size, index, url, threads):
+def chunk_task(scene_text, base, seed, strikes, chunk_size, index, url, threads,
+               mode_record=None):
     """Compute and write one chunk on a worker; returns what it cost.
 
     ``base`` is the scene's :attr:`~bladestrike.scene.Scene.base` (where a blade table's
-    relative path is read from: the workers must see that file too).
+    relative path is read from: the workers must see that file too); ``mode_record`` the
+    JSON of the client's choice of the mode count (``modes = "auto"``), so that no worker
+    runs the pilot again.
 
     Returns
     -------
@@ -79,7 +85,7 @@ def chunk_task(scene_text, base, seed, strikes, chunk_size, index, url, threads)
 
     t0 = time.perf_counter()
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    scene, schema = _scene_and_schema(scene_text, base, seed, strikes)
+    scene, schema = _scene_and_schema(scene_text, base, seed, strikes, mode_record)
     table = chunk_table(scene, seed, strikes, chunk_size, index, schema)
     rows = write_chunk(Store(url), table, index)
     first = not _FIRST["done"]
@@ -107,15 +113,17 @@ def connect(scheduler):
 
 
 def run_chunks(client, scene_text, base, seed, strikes, chunk_size, url, todo, threads,
-               report):
+               report, mode_record=None):
     """Run ``chunk_task`` for every chunk index in ``todo`` on the client's cluster.
 
-    ``report`` is called with each task's result as it completes.
+    ``report`` is called with each task's result as it completes; ``mode_record`` is the
+    resolved scene's :attr:`~bladestrike.scene.Scene.mode_record` (a dict, or None).
     """
     from dask.distributed import as_completed
 
+    record = None if mode_record is None else json.dumps(mode_record)
     futures = [client.submit(chunk_task, scene_text, base, seed, strikes, chunk_size, c, url,
-                             threads, key=f"bladestrike-chunk-{c}-{seed}", pure=False)
+                             threads, record, key=f"bladestrike-chunk-{c}-{seed}", pure=False)
                for c in todo]
     for future in as_completed(futures):
         report(future.result())

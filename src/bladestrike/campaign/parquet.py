@@ -75,6 +75,8 @@ def arrow_schema(scene, seed, strikes):
         modal["recontact"] = None if model.recontact is None else {
             "angle": model.recontact.angle, "max_contacts": model.recontact.max_contacts}
         modal["flock"] = None if scene.flock is None else scene.flock.describe()
+    if scene.mode_record is not None:
+        modal["mode_count"] = scene.mode_record
     if omega.is_constant:
         modal["frequencies_hz"] = _solution(scene, omega.p["value"]).frequencies_hz.tolist()
     meta = {"bladestrike.version": __version__, "bladestrike.scene": scene.text,
@@ -295,6 +297,12 @@ def campaign_provenance(out):
     meta = {k.decode().removeprefix("bladestrike."): v.decode()
             for k, v in _metadata(out).items() if k.startswith(b"bladestrike.")}
     return {"manifest": json.loads(store.read_text(MANIFEST)), "metadata": meta}
+
+
+def campaign_mode_count(out):
+    """How a campaign's mode count was chosen with ``modes = "auto"`` (the record of
+    :func:`bladestrike.strikes.mode_count.converged_modes`), or None for a given count."""
+    return json.loads(_metadata(out).get(b"bladestrike.modal_model", b"{}")).get("mode_count")
 
 
 def is_sequence(out):

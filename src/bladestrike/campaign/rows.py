@@ -47,6 +47,7 @@ def compute_rows(scene, seed, start, stop, drawn=None):
     :func:`draw_rows`, if already drawn (a campaign draws the next chunk's while it
     computes this one's).
     """
+    _check_resolved(scene)
     p = draw_rows(scene, seed, start, stop) if drawn is None else dict(drawn)
     if scene.profile is not None:
         p["omega"] = scene.profile.speed(p["time"])[0]
@@ -79,6 +80,7 @@ def outputs_at(scene, inputs):
     if scene.flock is not None:
         raise ValueError("scene: a [flock] draws a random number of strikes per row, which "
                          "has no fixed set of inputs; remove [flock]")
+    _check_resolved(scene)
     n = inputs["location"].size
     out = {c: np.empty(n, dtype=COLUMNS[c].dtype) for c in scene.columns}
     if scene.sequence:
@@ -86,6 +88,12 @@ def outputs_at(scene, inputs):
     else:
         _strike_rows(scene, inputs, out)
     return out
+
+
+def _check_resolved(scene):
+    if scene.model.auto_modes:
+        raise ValueError('the scene\'s [model].modes = "auto" is not resolved yet: pass it '
+                         "through bladestrike.campaign.mode_count.resolve_modes first")
 
 
 def _strike_rows(scene, p, out):

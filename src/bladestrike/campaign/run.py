@@ -17,6 +17,7 @@ from datetime import UTC, datetime
 from .._version import __version__
 from ..scene.parsing import seed_value, strike_count
 from ..scene.sampling import BLOCK
+from .mode_count import resolve_modes
 from .parquet import (
     MANIFEST,
     SUCCESS,
@@ -74,8 +75,9 @@ def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=Fa
     Returns
     -------
     dict
-        ``strikes``, ``chunks``, ``computed`` (chunks computed now), ``seconds``, and with
-        a scheduler ``tasks`` (per chunk: worker pid, seconds, first task of its process).
+        ``strikes``, ``chunks``, ``computed`` (chunks computed now), ``seconds``, ``modes``
+        (the count used) and ``mode_count`` (how ``modes = "auto"`` chose it, else None), and
+        with a scheduler ``tasks`` (per chunk: worker pid, seconds, first task of its process).
     """
     strikes = strike_count("strikes", scene.count if strikes is None else strikes)
     seed = seed_value("seed", scene.seed if seed is None else seed)
@@ -91,6 +93,7 @@ def run_campaign(scene, out, strikes=None, seed=None, chunk_size=None, resume=Fa
     chunk_size = strike_count("chunk_size", chunk_size)
     manifest["chunk_size"] = chunk_size
     check_same_run(out, old, manifest, "the same scene, seed, strikes and chunk size")
+    scene = resolve_modes(scene)              # after the refusals that cost nothing
     schema = arrow_schema(scene, seed, strikes)  # validates the speed before anything is written
     if scheduler is None:
         return _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progress)
@@ -131,12 +134,13 @@ def _run(scene, seed, strikes, chunk_size, schema, store, old, manifest, progres
             bar.update(result["rows"])
 
         run_chunks(client, scene.text, scene.base, seed, strikes, chunk_size, store.url, todo,
-                   worker_threads, report)
+                   worker_threads, report, scene.mode_record)
         info["tasks"] = tasks
     bar.close()
     end_run(store, manifest, bool(todo))
     return {"strikes": strikes, "chunks": chunks, "computed": len(todo),
-            "seconds": time.perf_counter() - t0, **info}
+            "seconds": time.perf_counter() - t0, "modes": scene.model.modes,
+            "mode_count": scene.mode_record, **info}
 
 
 def _run_here(scene, seed, strikes, chunk_size, todo, schema, store, bar, done):

@@ -19,6 +19,7 @@ import numpy as np
 from .. import validation
 from .._version import __version__
 from ..model.beam import Beam
+from ..strikes.mode_count import AUTO, DEFAULT_MODE_TOLERANCE, MAX_MODE_TOLERANCE
 from ..validation import (
     DEFAULT_DAMPING,
     DEFAULT_DIRECTION,
@@ -71,9 +72,21 @@ def _beam_flags(p, defaults=True):
                    choices=validation.DIRECTIONS,
                    help=f"bending direction (default {DEFAULT_DIRECTION}: in the plane of "
                         f"rotation)")
-    g.add_argument("--modes", type=int, default=default(DEFAULT_MODES),
+    g.add_argument("--modes", type=_modes_flag, default=default(DEFAULT_MODES),
                    help=f"number of modes, 1..{validation.MAX_MODES} (default {DEFAULT_MODES}, "
-                        f"as the paper)")
+                        f"as the paper); strike: or auto, the smallest of 10, 20, 40, 80 at "
+                        f"which its outputs converge to --mode-tolerance (not for the rigid "
+                        f"restitution impact)")
+
+
+def _modes_flag(text):
+    # --modes: an integer, or "auto" (strike).
+    if text == AUTO:
+        return AUTO
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer or auto, got {text!r}") from None
 
 
 @contextlib.contextmanager
@@ -179,6 +192,9 @@ def _add_strike(sub):
     p.add_argument("--pulse-duration", type=float, default=None,
                    help="pulse duration [s] (> 0; default: the length of a substitute bird "
                         "of the given mass over the approach speed)")
+    p.add_argument("--mode-tolerance", type=float, default=None,
+                   help=f"relative tolerance of --modes auto, in (0, {MAX_MODE_TOLERANCE:g}] "
+                        f"(default: the scene's, else {DEFAULT_MODE_TOLERANCE:g})")
     p.add_argument("--linear-limit", type=float, default=None,
                    help=f"warn when the max tip deflection exceeds this fraction of L, in "
                         f"(0, 1] (default {DEFAULT_LINEAR_LIMIT:g})")
@@ -338,6 +354,9 @@ def _modes_beam(args):
         read = read_elastodyn if sources == ["elastodyn"] else read_table
         beam = read(getattr(args, sources[0]), validation.positive("length", args.length, "m"),
                     0.0 if args.hub_radius is None else args.hub_radius)
+    if modes == AUTO:
+        raise ValueError('modes: the modes command needs a number of modes (--modes N); "auto" '
+                         "is chosen from a strike's outputs, by strike and run")
     return (beam, DEFAULT_MODES if modes is None else modes,
             DEFAULT_DIRECTION if direction is None else direction)
 
@@ -413,7 +432,8 @@ def _speed_profile(args):
 #: The strike flags a --scene's [model] gives where they are not given, and their defaults.
 _MODEL_FLAGS = {"modes": DEFAULT_MODES, "direction": DEFAULT_DIRECTION,
                 "peak_rtol": DEFAULT_PEAK_RTOL, "linear_limit": DEFAULT_LINEAR_LIMIT,
-                "damping": [DEFAULT_DAMPING], "step_tol": validation.DEFAULT_STEP_TOL}
+                "damping": [DEFAULT_DAMPING], "step_tol": validation.DEFAULT_STEP_TOL,
+                "mode_tolerance": None}
 #: The impact flags (the ImpactModel fields they set).
 _IMPACT_FLAGS = {"impact": "kind", "contact_stiffness": "contact_stiffness",
                  "pulse_shape": "pulse_shape", "pulse_duration": "pulse_duration"}
@@ -575,6 +595,26 @@ def _cmd_profile_strike(args, profile):
         print(f"  {key:22s} {values[key]:14.8g} {col.unit:6s} {col.description}")
 
 
+def _auto_modes(args, run):
+    # --modes auto of one strike: the count of strikes.mode_count on its own outputs, set
+    # into args.modes; returns the record (pilot_rows 1).
+    from ..strikes.mode_count import converged_modes, mode_tolerance, refuse_rigid
+
+    refuse_rigid(args.impact, "--modes")
+    if args.recontact:
+        raise ValueError("--modes auto: not with --recontact (give a number of modes)")
+    tolerance = mode_tolerance(DEFAULT_MODE_TOLERANCE if args.mode_tolerance is None
+                               else args.mode_tolerance, "--mode-tolerance")
+    keys = ("impulse", "energy", "particle_velocity", "max_tip_deflection", "max_root_moment")
+
+    def evaluate(n):
+        r = run(n)[1]
+        return {k: np.array([getattr(r, k)]) for k in keys}
+
+    args.modes, record = converged_modes(evaluate, tolerance)
+    return {**record, "pilot_rows": 1, "columns": list(keys)}
+
+
 def _cmd_strike(args):
     from ..model.impact import Recontact
     from ..model.rotating import rotating_solution
@@ -590,21 +630,30 @@ def _cmd_strike(args):
     if profile is not None:
         args.omega = profile.final       # a constant profile is a constant speed
     impact = args.impact_model
-    sol = rotating_solution(args.beam, args.modes, args.omega, args.direction)
     validation.recontact(args.recontact, impact.kind,
                          (args.recontact_angle, args.max_contacts) != (None, None))
     angle = DEFAULT_RECONTACT_ANGLE if args.recontact_angle is None else args.recontact_angle
     most = DEFAULT_MAX_CONTACTS if args.max_contacts is None else args.max_contacts
     follow = Recontact(angle, most) if args.recontact else False
     damping = args.damping[0] if len(args.damping) == 1 else args.damping
-    with _warnings_to_stderr():
-        r = strike(sol, args.location, args.mass, args.restitution, time=args.time,
-                   window=args.window, particle_velocity=args.particle_velocity,
-                   peak_rtol=args.peak_rtol, linear_limit=args.linear_limit,
-                   impact=impact, damping=damping, recontact=follow)
+
+    def run(n):
+        sol = rotating_solution(args.beam, n, args.omega, args.direction)
+        with _warnings_to_stderr():
+            return sol, strike(sol, args.location, args.mass, args.restitution, time=args.time,
+                               window=args.window, particle_velocity=args.particle_velocity,
+                               peak_rtol=args.peak_rtol, linear_limit=args.linear_limit,
+                               impact=impact, damping=damping, recontact=follow)
+
+    if args.mode_tolerance is not None and args.modes != AUTO:
+        raise ValueError("--mode-tolerance applies to --modes auto only")
+    record = _auto_modes(args, run) if args.modes == AUTO else None
+    sol, r = run(args.modes)
     _write_series(args, r)
     values = {"frequencies_hz": sol.frequencies_hz.tolist(),
               **{key: getattr(r, key) for key in STRIKE_JSON_KEYS[1:]}}
+    if record is not None:
+        values["mode_count"] = record
     if args.recontact:
         values["contacts"] = r.contacts
         values["contact_times"] = list(r.contact_times)
@@ -619,6 +668,10 @@ def _cmd_strike(args):
              if args.impact == "pulse" else "") + ": "
           f"a = {args.location:g} m, m = {args.mass:g} kg, e = {args.restitution:g}, "
           f"t_I = {args.time:g} s, window {args.window:g} s")
+    if record is not None:
+        from ..risk.summary import mode_count_line
+
+        print("  " + mode_count_line(record))
     print(f"  {'frequencies [Hz]':22s} " + " ".join(f"{v:.6g}" for v in values["frequencies_hz"]))
     for key in STRIKE_JSON_KEYS[1:]:
         col = COLUMNS[key]
@@ -647,6 +700,10 @@ def _cmd_run(args):
                         chunk_size=args.chunk_size, resume=args.resume, progress=not args.quiet,
                         scheduler=args.scheduler, worker_threads=args.worker_threads)
     if not args.quiet:
+        if info["mode_count"] is not None:
+            from ..risk.summary import mode_count_line
+
+            print(mode_count_line(info["mode_count"]))
         rate = (info["strikes"] * info["computed"] / max(info["chunks"], 1)) / max(
             info["seconds"], 1e-9)
         print(f"{info['strikes']:,} strikes in {info['chunks']} chunks in {args.out} "

@@ -207,9 +207,11 @@ def scene_probability(scene, event, method=DEFAULT_METHOD, target_cov=DEFAULT_TA
         stage's level and density) and ``density`` (the estimate's); with the scene's
         [exposure] also its rates (:meth:`bladestrike.scene.exposure.Exposure.rates`).
     """
+    from ..campaign.mode_count import resolve_modes
     from .importance import importance_sampling
     from .subset import subset_simulation
 
+    scene = resolve_modes(scene)
     conditions = parse_event(event)
     method = validation.choice("method", method, METHODS)
     target_cov = validation.in_range("target_cov", target_cov, 1e-4, 1.0)

@@ -140,9 +140,10 @@ def scene_sensitivity(scene, output, samples=DEFAULT_SAMPLES, seed=None,
         dist = scene.distributions[name]
         inputs[name] = dist.ppf(points[:, names.index(name)]) if name in names \
             else np.full(points.shape[0], dist.p["value"])
+    from ..campaign.mode_count import resolve_modes
     from ..campaign.rows import outputs_at
 
-    y = outputs_at(scene, inputs)[output].astype(float)
+    y = outputs_at(resolve_modes(scene), inputs)[output].astype(float)
     if not np.all(np.isfinite(y)):
         raise ValueError(f"output: {output} is not finite on every point (a sequence "
                          f"output of a row without a strike?)")

@@ -9,6 +9,7 @@ import numpy as np
 from ..campaign import (
     campaign_exposure,
     campaign_files,
+    campaign_mode_count,
     campaign_sampler,
     is_complete,
     is_sequence,
@@ -110,6 +111,14 @@ def summary_of(stats, thresholds=(), sampler="random", exposure=None):
     return s
 
 
+def mode_count_line(record):
+    """One line on a mode count chosen by ``modes = "auto"`` (its record)."""
+    n = record["chosen"]
+    return (f'modes = "auto": {n} modes (outputs changed by {record["reached"]:.2g} of their '
+            f"scale from {n} to {2 * n} modes, tolerance {record['tolerance']:g}; pilot of "
+            f"{record['pilot_rows']} rows)")
+
+
 def format_summary(s):
     """The summary as a readable text table."""
     keys = ["mean", "std"] + [f"q{100 * p:g}" for p in QUANTILES]
@@ -118,6 +127,8 @@ def format_summary(s):
              "  (WARNING: the campaign is incomplete; these are the rows written so far — "
              "finish it with `bladestrike run ... --resume`)"),
              f"{'column':26s}{'unit':>7s}" + "".join(f"{k:>13s}" for k in keys)]
+    if "mode_count" in s:
+        lines.insert(1, mode_count_line(s["mode_count"]))
     rqmc = s.get("interval") == "rqmc-t"
     kind = "randomised-QMC t" if rqmc else "Wilson"
     flags = []
@@ -175,6 +186,9 @@ def load_summary(out, thresholds=(), figure=False, mapper=map):
     s = summary_of(stats, parsed, sampler, campaign_exposure(out))
     s["complete"] = is_complete(out)
     s["rows"] = "realizations" if is_sequence(out) else "strikes"
+    mode_count = campaign_mode_count(out)
+    if mode_count is not None:
+        s["mode_count"] = mode_count
     return stats, parsed, s
 
 

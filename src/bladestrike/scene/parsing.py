@@ -11,7 +11,10 @@ TOML schema (every key optional unless marked; unknown keys are refused):
                extreme_fibre_chordwise, extreme_fibre_flapwise [m], youngs_modulus
                [Pa] (an array, or one number for every station of any source); FILE
                paths are relative to the scene file
-    [model]    modes (7), direction ("chordwise"), impact ("restitution" | "contact" |
+    [model]    modes (7; or "auto", the smallest of 10, 20, 40, 80 modes at which the
+               outputs converge to mode_tolerance (1e-3): :mod:`bladestrike.strikes.
+               mode_count`, not for the rigid impact), direction ("chordwise"),
+               impact ("restitution" | "contact" |
                "pulse"), contact_stiffness (1e5 N/m), pulse_shape ("rect" | "half-sine"),
                pulse_duration [s] (default: projectile length / approach speed),
                projectile_density (950 kg/m^3), projectile_aspect (2), peak_rtol (1e-6),
@@ -66,6 +69,13 @@ from ..model.rotating import check_speed_range, rotating_solution
 from ..model.speed_profiles import SpeedProfile, check_profile, parse_profile
 from ..model.stretch import tip_stretch
 from ..outputs import COLUMNS, OUTPUT_COLUMNS, SPAN_SEARCHES, SPEED_COLUMNS, searches
+from ..strikes.mode_count import (
+    AUTO,
+    AUTO_MODES,
+    DEFAULT_MODE_TOLERANCE,
+    mode_tolerance,
+    refuse_rigid,
+)
 from ..strikes.options import StrikeOptions
 from .distributions import parse_distribution
 from .exposure import Exposure, parse_exposure
@@ -80,7 +90,7 @@ _SECTIONS = {
     "model": ("modes", "direction", "impact", "contact_stiffness", "pulse_shape",
               "pulse_duration", "projectile_density", "projectile_aspect", "peak_rtol",
               "linear_limit", "damping", "recontact", "recontact_angle", "max_contacts",
-              "step_tol"),
+              "step_tol", "mode_tolerance"),
     "rotor": ("omega",),
     "window": ("duration",),
     "strikes": ("count", "seed", "sampler", "time", "location", "mass", "restitution",
@@ -109,8 +119,22 @@ class Model(StrikeOptions):
     the strike APIs take as ``options=``), shared by campaign scenes and the paper's figure
     scenes."""
 
-    modes: int
+    modes: object
     direction: str
+    mode_tolerance: float = None
+
+    @property
+    def auto_modes(self):
+        """Whether the count is still to be chosen (``modes = "auto"``): then ``modes`` is
+        "auto", and :func:`bladestrike.campaign.mode_count.resolve_modes` gives the scene
+        with its converged count."""
+        return self.modes == AUTO
+
+    @property
+    def largest_modes(self):
+        """The count that the scene's checks use: ``modes``, or with "auto" the largest it
+        may choose (the strictest for the window and the speed range)."""
+        return AUTO_MODES[-1] if self.auto_modes else self.modes
 
 
 def parse_beam(table, base=None):
@@ -175,12 +199,12 @@ def parse_model(table):
     """The :class:`Model` of a scene's [model] table; errors name ``[model].key``."""
     validation.known_keys("[model]", table, _SECTIONS["model"])
     with validation.section("[model]"):
-        modes = validation.mode_count(table.get("modes", validation.DEFAULT_MODES))
-        direction = validation.choice("direction", table.get(
-            "direction", validation.DEFAULT_DIRECTION), validation.DIRECTIONS)
         impact = ImpactModel(**{_IMPACT_KEYS[k]: v for k, v in table.items()
                                 if k in _IMPACT_KEYS})
-        damping = validation.damping(table.get("damping", validation.DEFAULT_DAMPING), modes)
+        modes, tolerance, checked = _mode_count(table, impact)
+        direction = validation.choice("direction", table.get(
+            "direction", validation.DEFAULT_DIRECTION), validation.DIRECTIONS)
+        damping = validation.damping(table.get("damping", validation.DEFAULT_DAMPING), checked)
         follow = validation.flag("recontact", table.get("recontact", False))
         validation.recontact(follow, impact.kind,
                              "recontact_angle" in table or "max_contacts" in table)
@@ -188,11 +212,34 @@ def parse_model(table):
                               table.get("max_contacts", Recontact.max_contacts)) \
             if follow else None
         # peak_rtol, linear_limit and step_tol are checked by Model (a StrikeOptions).
-        return Model(modes=modes, direction=direction, impact=impact,
+        return Model(modes=modes, mode_tolerance=tolerance, direction=direction, impact=impact,
                      peak_rtol=table.get("peak_rtol", validation.DEFAULT_PEAK_RTOL),
                      linear_limit=table.get("linear_limit", validation.DEFAULT_LINEAR_LIMIT),
                      damping=tuple(damping.tolist()), recontact=recontact,
                      step_tol=table.get("step_tol", validation.DEFAULT_STEP_TOL))
+
+
+def _mode_count(table, impact):
+    # (modes, mode_tolerance, the count the parse checks use): an integer, or "auto" with
+    # its tolerance, checked at the ladder's largest count (the strictest).
+    modes = table.get("modes", validation.DEFAULT_MODES)
+    if modes != AUTO:
+        if "mode_tolerance" in table:
+            raise ValueError('mode_tolerance applies to modes = "auto" only')
+        modes = validation.mode_count(modes) if not isinstance(modes, str) else \
+            _refuse_word(modes)
+        return modes, None, modes
+    refuse_rigid(impact.kind)
+    if isinstance(table.get("damping"), list):
+        raise ValueError('damping must be one ratio with modes = "auto" (a list has one per '
+                         'mode, and the count is not known yet)')
+    tolerance = mode_tolerance(table.get("mode_tolerance", DEFAULT_MODE_TOLERANCE))
+    return AUTO, tolerance, AUTO_MODES[-1]
+
+
+def _refuse_word(modes):
+    raise ValueError(f'modes must be an integer in [1, {validation.MAX_MODES}] or "auto", '
+                     f"got {modes!r}")
 
 
 @dataclass(frozen=True)
@@ -215,6 +262,9 @@ class Scene:
     sampler: str = validation.DEFAULT_SAMPLER
     exposure: Exposure = None
     profile: SpeedProfile = None
+    #: With ``[model] modes = "auto"``, once resolved
+    #: (:func:`bladestrike.campaign.mode_count.resolve_modes`): how the count was chosen.
+    mode_record: dict = None
 
     @property
     def sequence(self):
@@ -322,16 +372,16 @@ def _rotor(rotor, beam, model, dists, window):
     if profile is None:
         speeds = dists["omega"].draws()
         with validation.section("[rotor].omega"):
-            check_speed_range(beam, model.modes, model.direction, *speeds)
+            check_speed_range(beam, model.largest_modes, model.direction, *speeds)
     else:
         end = dists["time"].draws()[1] + window
-        check_profile(beam, model.modes, model.direction, profile, end, "[rotor].omega")
+        check_profile(beam, model.largest_modes, model.direction, profile, end, "[rotor].omega")
         speeds = profile.speed_range(end)
     # The fastest mode's frequency is convex in omega^2 (the largest eigenvalue of
     # K = KB + omega^2 G): over the speeds it is largest at one of the two ends.
-    fastest = max(rotating_solution(beam, model.modes, w, model.direction).frequencies[-1]
+    fastest = max(rotating_solution(beam, model.largest_modes, w, model.direction).frequencies[-1]
                   for w in speeds)
-    validation.window(window, float(fastest), model.modes, "[window].duration")
+    validation.window(window, float(fastest), model.largest_modes, "[window].duration")
     return profile
 
 

@@ -7,6 +7,7 @@ one) and wraps the results.
     sequence        sequence_many(): impact sequences (re-contacts, flocks)
     changing_speed  profile_strike_many(): strikes under a hub speed profile
     location_table  the tip and root maxima of a batch from a table over the location
+    mode_count      modes = "auto": the converged number of modes, by doubling
     spanwise        the stations and output coefficients of the spanwise outputs
     free_response   output coefficients, modal spectrum, time series of free responses
     result          StrikeResult: one strike, its time history and beam shapes
