@@ -211,6 +211,7 @@ def test_the_pruning_bounds_hold(n, zeta, window):
     # phase's floor: the bound must hold over the pulse (dense samples of the pulse's own
     # closed form) and the floor must be below the free phase's certified maximum.
     from bladestrike.kernels.batch import static_shares
+    from bladestrike.kernels.layouts import PULSE_RECT
     from bladestrike.kernels.pulse import _free_floor, _peak_force, _phase_bound, pulse_phase
     from bladestrike.strikes.free_response import output_coefficients, output_statics
 
@@ -234,14 +235,15 @@ def test_the_pruning_bounds_hold(n, zeta, window):
         series(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, tau, dense)
         force = _peak_force(shape, impulse, width)
         for o, peak in ((0, r.max_tip_deflection), (1, r.max_root_moment)):
-            bound = _phase_bound(spec, p, coef[o], shares[o], force, impulse, end, eta0,
-                                 etadot0)
+            quasi = force if shape == PULSE_RECT else 2.0 * force
+            bound = _phase_bound(spec, p, coef[o], shares[o], force, impulse,
+                                 min(end, 0.5 * width), quasi, eta0, etadot0)
             assert np.abs(dense[o]).max() <= bound * (1 + 1e-12)
             floor = _free_floor(spec, coef[o], state, window - end)
             assert floor <= peak * (1 + 1e-6) * (1 + 1e-12)
             floors.append(floor)
-    # Not vacuous: the tip's floor is positive wherever the slowest half period fits.
-    assert (max(floors) > 0) == (math.pi / sol.frequencies[0] <= window - 0.01)
+    # Not vacuous: the floors are values the free response takes, positive.
+    assert min(floors) > 0
 
 
 def test_pruned_and_searched_pulses_give_the_same_window_maxima():

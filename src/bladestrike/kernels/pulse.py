@@ -36,14 +36,20 @@ around the best sample (the free phase after it has the certified search of
 in a batch the pulse's is not searched where a bound shows the free phase's is larger
 (:func:`pulse_phase`'s ``free_end``; the result is the same):
 
-* during the pulse, |c . eta(t)| <= sum_k |c_k| (R0_k + |p_k| J min(T, 1 / omega_k)), with
-  R0_k the envelope of mode k's free response from the state before it, since the impulse
-  response exp(-sigma u) sin(omega u) / omega is at most min(u, 1 / omega) and the force,
-  positive, integrates to J;
+* during the pulse, |c . eta(t)| <= sum_k |c_k| (R0_k + |p_k| J min(T / 2, 1 / omega_k)),
+  with R0_k the envelope of mode k's free response from the state before it, since the
+  impulse response exp(-sigma u) sin(omega u) / omega is at most min(u, 1 / omega), the
+  force is positive and integrates to J, and int_0^t F(s) (t - s) ds grows with t up to
+  J T / 2 at the pulse's end (both shapes are symmetric about T / 2); and, by parts
+  against the step response H(u) = int_0^u h, |H| <= (1 + sqrt(1 + sigma^2 / omega^2)) /
+  Omega^2, at most (F(0) + int |F'|) times that (F_max for the rect, 2 F_max for the
+  half-sine): the quasi-static bound of the fast modes. The static share adds |share| F_max;
 * after it, within half a period pi / omega_k of mode k (inside the window), its term
   reaches its envelope A_k exp(-sigma_k pi / omega_k) while the others' sum is at most
   S - A_k: the free phase's maximum is at least max_k (A_k exp(-sigma_k pi / omega_k) -
-  (S - A_k)).
+  (S - A_k)); and at least every value the free response takes, of which FLOOR_SAMPLES
+  over the first period of the slowest mode are taken (where several modes share the
+  response, as at a blade's tip, only these give a floor).
 
 Where the first is below PRUNE_SHARE of the second, the certified free maximum (within
 rtol <= 0.1 of the true one) is above every value during the pulse, and the pulse's maximum
@@ -74,8 +80,10 @@ SAMPLES_PER_PERIOD = 16
 #: Golden-section steps refining a maximum within one grid step either side.
 GOLDEN_STEPS = 60
 #: The pulse's maximum is skipped where its bound is below this share of the free phase's
-#: least maximum (module docstring).
-PRUNE_SHARE = 0.5
+#: least maximum: below 1 / (1 + 0.1), the largest peak tolerance (module docstring).
+PRUNE_SHARE = 0.8
+#: Values of the free response after the pulse taken for that least maximum.
+FLOOR_SAMPLES = 32
 
 
 @kernel
@@ -147,19 +155,24 @@ def _envelope(spec, k, eta, etadot):
 
 
 @kernel
-def _phase_bound(spec, p, c, share, force, impulse, end, eta0, etadot0):
-    # At most |c . eta(t) - share F(t)| over the pulse's [0, end] (module docstring).
+def _phase_bound(spec, p, c, share, force, impulse, reach, quasi, eta0, etadot0):
+    # At most |c . eta(t) - share F(t)| over the pulse (module docstring); ``reach`` =
+    # min(end, T / 2) [s], ``quasi`` the force's variation F(0) + int |F'| [N].
     total = abs(share) * force
     for k in range(spec.shape[1]):
+        omega = spec[2, k]
+        static = quasi * (1.0 + math.sqrt(1.0 + (spec[1, k] / omega) ** 2)) / spec[0, k] ** 2
         total += abs(c[k]) * (_envelope(spec, k, eta0[k], etadot0[k])
-                              + abs(p[k]) * impulse * min(end, 1.0 / spec[2, k]))
+                              + abs(p[k]) * min(impulse * min(reach, 1.0 / omega), static))
     return total
 
 
 @kernel
 def _free_floor(spec, c, state, span):
     # At least max |c . eta| over the free response of length ``span`` [s] from ``state``
-    # (module docstring); 0 where no mode's half period fits.
+    # (module docstring): the larger of the one-mode floor (0 where no mode's half period
+    # fits) and the largest of FLOOR_SAMPLES values the response takes over the first
+    # period of its slowest mode (or the span, if shorter).
     n = spec.shape[1]
     total = 0.0
     for k in range(n):
@@ -170,6 +183,12 @@ def _free_floor(spec, c, state, span):
         if half <= span:
             a = abs(c[k]) * _envelope(spec, k, state[0, k], state[1, k])
             floor = max(floor, a * math.exp(-spec[1, k] * half) - (total - a))
+    step = min(span, 2.0 * math.pi / spec[2, 0]) / FLOOR_SAMPLES
+    for j in range(1, FLOOR_SAMPLES + 1):
+        y = 0.0
+        for k in range(n):
+            y += c[k] * free_mode(spec, k, state[0, k], state[1, k], j * step)[0]
+        floor = max(floor, abs(y))
     return floor
 
 
@@ -225,6 +244,8 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, hor
         free, free_vel = free_mode(spec, k, eta0[k], etadot0[k], end)
         state_out[0, k] = free - p[k] * disp
         state_out[1, k] = free_vel - p[k] * vel
+    # F(0) + int |F'| over the pulse: the rect's jump, or the half-sine's rise and fall.
+    quasi = force if shape == PULSE_RECT else 2.0 * force
     fastest = max(spec[0].max(), math.pi / width)
     steps = max(4, int(math.ceil(end * fastest * SAMPLES_PER_PERIOD / (2.0 * math.pi))))
     h = end / steps
@@ -235,7 +256,8 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, hor
         maxima[o, 1] = 0.0
         share = shares[o]
         if not want[o] or (free_end > end and _phase_bound(spec, p, c, share, force, impulse,
-                                                           end, eta0, etadot0)
+                                                           min(end, 0.5 * width), quasi,
+                                                           eta0, etadot0)
                            < PRUNE_SHARE * _free_floor(spec, c, state_out, free_end - end)):
             continue
         best = -1.0
