@@ -48,8 +48,9 @@ from .modes import mode_shapes
 from .quadrature import outboard_loads, span_nodes
 
 
-def _table(beam):
-    # (stations [m], rho [kg/m], EI in each direction) of a blade; the uniform beam's two ends.
+def density_table(beam):
+    """(stations [m], rho [kg/m] there) of a blade, rho linear between them; a uniform
+    Beam's two ends."""
     if isinstance(beam, Beam):
         span = np.array([0.0, beam.length])
         return span, np.full(2, beam.rho)
@@ -59,7 +60,7 @@ def _table(beam):
 def _tails(beam, n, x):
     # P0, P1 (each (S, n): int_x^L rho phi_i, int_x^L y rho phi_i) and A, B (each (S,)) at
     # the stations x [m], ascending in [0, L].
-    span, rho = _table(beam)
+    span, rho = density_table(beam)
     L = beam.length
     breaks = np.union1d(span, x)
     nodes, weights, interval = span_nodes(breaks, n)

@@ -35,7 +35,7 @@ from ..kernels.changing_speed import (
     march,
     profile_strikes,
 )
-from ..model.beam import Beam
+from ..model.force_summation import density_table
 from ..model.modes import mode_shapes, mode_table
 from ..model.quadrature import quadratures, span_nodes
 from ..model.rotating import rotating_solution, stiffness_matrix
@@ -103,8 +103,7 @@ def _root_moment_coefficients(beam, quad, cinv, mats, load, direction):
     out[1, :-1] = mats[1] @ e - cinv @ (r * quad.rho_phi + quad.rho_x_phi
                                         - (quad.rho_x_phi if chordwise else 0.0))
     if chordwise:
-        span, rho = (np.array([0.0, beam.length]), np.full(2, beam.rho)) \
-            if isinstance(beam, Beam) else (beam.stations("span"), beam.stations("rho"))
+        span, rho = density_table(beam)
         x, w, _ = span_nodes(span, 1)          # exact for the cubic rho x (r + x)
         out[0, -1] = e @ load - np.sum(w * np.interp(x, span, rho) * x * (r + x))
     return out
