@@ -212,7 +212,13 @@ def test_the_pruning_bounds_hold(n, zeta, window):
     # closed form) and the floor must be below the free phase's certified maximum.
     from bladestrike.kernels.batch import static_shares
     from bladestrike.kernels.layouts import PULSE_RECT
-    from bladestrike.kernels.pulse import _free_floor, _peak_force, _phase_bound, pulse_phase
+    from bladestrike.kernels.pulse import (
+        _free_floor,
+        _peak_force,
+        _phase_bound,
+        phase_search,
+        pulse_phase,
+    )
     from bladestrike.strikes.free_response import output_coefficients, output_statics
 
     sol = rotating_solution(PAPER_BEAM, n, 5.0)
@@ -229,7 +235,7 @@ def test_the_pruning_bounds_hold(n, zeta, window):
         shares = np.empty(2)
         static_shares(statics, p, a, shares)
         pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, window,
-                    np.ones(2, dtype=bool), 0.0, state, maxima)
+                    np.ones(2, dtype=bool), 0.0, phase_search(n, RTOL), state, maxima)
         tau = np.linspace(0.0, end, 4001)
         dense = np.empty((2, tau.size))
         series(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, tau, dense)
@@ -257,3 +263,52 @@ def test_pruned_and_searched_pulses_give_the_same_window_maxima():
         for key in ("max_tip_deflection", "max_root_moment"):
             # Two certified values of one maximum: within 2 rtol of each other.
             assert seq[key][0] == pytest.approx(batch[key][i], rel=2 * RTOL), (i, key)
+
+
+@pytest.mark.parametrize("n, zeta, shape_name, moving", [(3, 0.0, "half-sine", False),
+                                                         (20, 0.0, "half-sine", False),
+                                                         (20, 0.0, "rect", True),
+                                                         (40, 0.05, "half-sine", True),
+                                                         (7, 0.3, "rect", False)])
+def test_pulse_phase_maxima_are_certified_against_dense_samples(n, zeta, shape_name, moving):
+    # The pulse phase's maximum, searched as a sum of n + 1 phasors (kernels/pulse.py,
+    # _decompose), against 20,001 samples of the direct closed form (pulse_series, the
+    # E-function form: no common code with the decomposition): no sample beats the
+    # certified M (1 + rtol), and M is a value the output takes at its returned time.
+    from bladestrike.kernels.batch import static_shares
+    from bladestrike.kernels.free_response import spectrum
+    from bladestrike.kernels.layouts import PULSE_HALF_SINE, PULSE_RECT
+    from bladestrike.kernels.pulse import phase_search, pulse_phase, pulse_series, pulse_width
+    from bladestrike.strikes.free_response import output_coefficients, output_statics
+
+    sol = rotating_solution(PAPER_BEAM, n, 5.0)
+    spec = spectrum(sol.frequencies, np.full(n, zeta))
+    shape = PULSE_RECT if shape_name == "rect" else PULSE_HALF_SINE
+    coef, statics = output_coefficients(sol), output_statics(sol)
+    rng = np.random.default_rng(n + 1)
+    shares, state, maxima = np.empty(2), np.empty((2, n)), np.empty((2, 2))
+    search = phase_search(n, RTOL)
+    strikes = list(zip(rng.uniform(0.1, 5.0, 16), rng.lognormal(np.log(0.1), 1.0, 16)))
+    # A root moment whose largest value the former search (16 samples a period of the
+    # fastest mode, golden section around the best) missed by 0.36 %: two peaks.
+    strikes.append((3.9850591488023257, 0.06520525820976297))
+    for a, m in strikes:
+        p = sol.shape_coefficients([a])[0]
+        # A beam at rest, or one already vibrating (a state of its own modes).
+        eta0 = rng.normal(0, 1e-3, n) / np.arange(1, n + 1) ** 2 if moving else np.zeros(n)
+        etadot0 = eta0 * sol.frequencies if moving else np.zeros(n)
+        impulse = m * 5.0 * a
+        width = pulse_width(0.0, m, 950.0, 2.0, 5.0 * a)
+        static_shares(statics, p, a, shares)
+        pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, 10.0,
+                    np.ones(2, dtype=bool), 0.0, search, state, maxima)
+        tau = np.linspace(0.0, width, 20001)
+        dense = np.empty((2, tau.size))
+        pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, tau, dense)
+        at = np.empty((2, 1))
+        for o in range(2):
+            peak, t_peak = maxima[o]
+            assert np.abs(dense[o]).max() <= peak * (1 + RTOL) * (1 + 1e-12), (a, m, o)
+            pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, shares,
+                         np.array([t_peak]), at)
+            assert abs(at[o, 0]) == pytest.approx(peak, rel=1e-10)

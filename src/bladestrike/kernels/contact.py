@@ -490,8 +490,9 @@ def contact_strikes(lo, hi, contact, spec, coef, statics, horizon, want, strikes
                     inverse_mass, ydot, before, after, phase_max, out):
     """Impact stage of a strike batch with the contact model.
 
-    As :func:`bladestrike.kernels.pulse.pulse_strikes`, with the contact parameters
-    ``contact`` and the maxima during the contact phase (of both outputs, whatever ``want``).
+    As :func:`bladestrike.kernels.pulse.pulse_strikes` (without its ``rtol``), with the
+    contact parameters ``contact`` and the maxima during the contact phase (of both outputs,
+    whatever ``want``).
     """
     shares = np.empty(2)
     for i in range(lo, hi):

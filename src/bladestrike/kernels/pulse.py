@@ -29,11 +29,30 @@ The projectile's length, unless a duration is given, is that of the usual substi
 a cylinder of length twice its diameter and density 950 kg/m^3 (gelatine with 10 %
 porosity, as reviewed by Heimbs 2011), l = 2 (2 m / (pi rho_b))^(1/3).
 
-The maxima of the outputs during the pulse are taken on a grid of SAMPLES_PER_PERIOD steps per
-period of the fastest of the modes and the pulse, and refined by golden-section search
-around the best sample (the free phase after it has the certified search of
-:mod:`bladestrike.kernels.peak`). A strike's window maximum is the larger of the two, so
-in a batch the pulse's is not searched where a bound shows the free phase's is larger
+The maxima of the outputs during the pulse are searched by the certified peak search of
+:mod:`bladestrike.kernels.peak`, as the free phase's are. The half-sine's Duhamel integral
+has the closed form
+
+    int_0^t exp(s (t - tau)) sin(w tau) dtau = alpha (exp(s t) - cos(w t) - (s / w) sin(w t)),
+    alpha = w / (s^2 + w^2)
+
+(the rect's: (exp(s t) - 1) / s), so an output c . eta - share F is, over the pulse, a sum
+of the n damped modes with amplitudes changed by the forcing and one more term: an undamped
+mode of the pulse's frequency w = pi / T (half-sine) or a constant (rect), each mode's
+share in it from its alpha. The search takes this sum of n + 1 terms (:func:`_decompose`) at
+rtol / 2 with tables of its own for the window [0, T]. Where a mode is close to resonance
+(|s^2 + w^2| small), or a slow mode barely turns over a short pulse, the terms are large and
+cancel, and the search's rounding allowance, ROUNDOFF_FACTOR (n + 1) eps sum_k R_k, grows
+with them; the result is kept when that allowance is within rtol / 2 of the larger of the
+maximum found and a value the output takes later in the window (the floor below), so that
+the window's maximum keeps its certificate. Otherwise (at exact resonance always) the
+maximum is taken on a grid of SAMPLES_PER_PERIOD steps per period of the fastest of the
+modes and the pulse and refined by golden-section search around the best sample, which is
+not certified: that grid missed one root moment in 300 random strikes by 0.36 % (two
+peaks, tests/test_pulse.py), which is why it is no longer the rule.
+
+A strike's window maximum is the larger of the pulse's and the free phase's, so in a batch
+the pulse's is not searched where a bound shows the free phase's is larger
 (:func:`pulse_phase`'s ``free_end``; the result is the same):
 
 * during the pulse, |c . eta(t)| <= sum_k |c_k| (R0_k + |p_k| J min(T / 2, 1 / omega_k)),
@@ -74,6 +93,7 @@ from .layouts import (
     STRIKE_RESTITUTION,
     STRIKE_VELOCITY,
 )
+from .peak import _EPS, ROUNDOFF_FACTOR, buffered_peak, table_buffers
 
 #: Grid steps per period of the fastest of the modes and the pulse.
 SAMPLES_PER_PERIOD = 16
@@ -193,8 +213,115 @@ def _free_floor(spec, c, state, span):
 
 
 @kernel
+def phase_search(n, rtol):
+    """What :func:`pulse_phase` searches a pulse with, for n modes at the peak tolerance
+    ``rtol``: (rtol, tables and workspace for n + 1 modes (:func:`bladestrike.kernels.peak.
+    table_buffers`), the spectrum (3, n + 1) and amplitudes (2, n + 1) of the phase's sum),
+    allocated once and reused from strike to strike."""
+    return rtol, table_buffers(n + 1), np.empty((3, n + 1)), np.empty((2, n + 1))
+
+
+@kernel
+def _decompose(spec, p, shape, width, force, eta0, etadot0, c, share, xspec, amp):
+    # The output c . eta - share F over the pulse as the modal sum of n + 1 terms of
+    # kernels/peak.py (module docstring) into xspec (3, n + 1), amp (2, n + 1), ascending
+    # in frequency: the n modes and the pulse's term (frequency w, or 0 for the rect).
+    n = spec.shape[1]
+    w = 0.0 if shape == PULSE_RECT else math.pi / width
+    ins = 0
+    while ins < n and spec[0, ins] < w:
+        ins += 1
+    const = -share * force if shape == PULSE_RECT else 0.0
+    sine = 0.0 if shape == PULSE_RECT else -share * force
+    for k in range(n):
+        j = k if k < ins else k + 1
+        sigma = spec[1, k]
+        omega = spec[2, k]
+        g = c[k] * p[k] * force / omega
+        # alpha = 1 / s (rect) or w / (s^2 + w^2) (half-sine), s = -sigma + i omega, in real
+        # arithmetic: at exact resonance (s^2 + w^2 = 0) it is inf and the caller does not
+        # search the sum (a complex division by zero would raise).
+        if shape == PULSE_RECT:
+            re, im = -sigma / spec[0, k] ** 2, -omega / spec[0, k] ** 2
+        else:
+            dr = sigma * sigma - omega * omega + w * w
+            di = -2.0 * sigma * omega
+            scale = w / (dr * dr + di * di)
+            re, im = dr * scale, -di * scale
+            sine += g * (omega * re - sigma * im) / w        # Im(s alpha) / w
+        const += g * im
+        amp[0, j] = c[k] * eta0[k] - g * im
+        amp[1, j] = c[k] * (etadot0[k] + sigma * eta0[k]) / omega - g * re
+        for r in range(3):
+            xspec[r, j] = spec[r, k]
+    amp[0, ins] = const
+    amp[1, ins] = sine
+    xspec[0, ins] = w
+    xspec[1, ins] = 0.0
+    xspec[2, ins] = w
+
+
+@kernel
+def _sampled_peak(spec, p, eta0, etadot0, shape, width, force, c, share, end):
+    # max |output| over [0, end] on a grid of SAMPLES_PER_PERIOD steps per period of the
+    # fastest of the modes and the pulse, refined by golden section around the best sample
+    # (for the ill-conditioned sums that _phase_peak does not search): (value, time).
+    fastest = max(spec[0].max(), math.pi / width)
+    steps = max(4, int(math.ceil(end * fastest * SAMPLES_PER_PERIOD / (2.0 * math.pi))))
+    h = end / steps
+    golden = 0.5 * (math.sqrt(5.0) - 1.0)
+    best = -1.0
+    tbest = 0.0
+    for j in range(steps + 1):
+        v = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, j * h))
+        if v > best:
+            best = v
+            tbest = j * h
+    lo = max(0.0, tbest - h)
+    hi = min(end, tbest + h)
+    x1 = hi - golden * (hi - lo)
+    x2 = lo + golden * (hi - lo)
+    f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x1))
+    f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x2))
+    for _ in range(GOLDEN_STEPS):
+        if f1 > f2:
+            hi = x2
+            x2, f2 = x1, f1
+            x1 = hi - golden * (hi - lo)
+            f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x1))
+        else:
+            lo = x1
+            x1, f1 = x2, f2
+            x2 = lo + golden * (hi - lo)
+            f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x2))
+    for x, f in ((x1, f1), (x2, f2)):
+        if f > best:
+            best = f
+            tbest = x
+    return best, tbest
+
+
+@kernel
+def _phase_peak(spec, p, shape, width, force, eta0, etadot0, c, share, end, floor, search):
+    # max |c . eta - share F| over the pulse [0, end] and its time (module docstring): the
+    # certified search of the decomposed sum at rtol / 2, kept where its rounding
+    # allowance is within rtol / 2 of the larger of the maximum and ``floor`` (a value the
+    # output takes later in the window); the sampled search otherwise.
+    rtol, own, xspec, amp = search
+    _decompose(spec, p, shape, width, force, eta0, etadot0, c, share, xspec, amp)
+    total = 0.0
+    for j in range(amp.shape[1]):
+        total += math.hypot(amp[0, j], amp[1, j])
+    if math.isfinite(total):
+        peak, tau = buffered_peak(amp[0], amp[1], xspec, end, 0.5 * rtol, own)
+        if ROUNDOFF_FACTOR * amp.shape[1] * _EPS * total <= 0.5 * rtol * max(peak, floor):
+            return peak, tau
+    return _sampled_peak(spec, p, eta0, etadot0, shape, width, force, c, share, end)
+
+
+@kernel
 def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, horizon, want,
-                free_end, state_out, maxima):
+                free_end, search, state_out, maxima):
     """The pulse phase of one strike: the state at its end and the output maxima.
 
     Parameters
@@ -225,6 +352,8 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, hor
         certainly exceeds there is left 0 (module docstring). The horizon for a strike of a
         batch; 0 (nothing pruned) for a sequence, whose next strike may come first. (A
         time, not a flag: a literal True or False would compile a second signature.)
+    search : tuple
+        The peak tolerance and work buffers (:func:`phase_search`).
     state_out : ndarray, shape (2, n)
         Written: eta, eta' at the end of the pulse (or at the horizon).
     maxima : ndarray, shape (2, 2)
@@ -246,50 +375,21 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, hor
         state_out[1, k] = free_vel - p[k] * vel
     # F(0) + int |F'| over the pulse: the rect's jump, or the half-sine's rise and fall.
     quasi = force if shape == PULSE_RECT else 2.0 * force
-    fastest = max(spec[0].max(), math.pi / width)
-    steps = max(4, int(math.ceil(end * fastest * SAMPLES_PER_PERIOD / (2.0 * math.pi))))
-    h = end / steps
-    golden = 0.5 * (math.sqrt(5.0) - 1.0)
     for o in range(2):
         c = coef[o]
         maxima[o, 0] = 0.0
         maxima[o, 1] = 0.0
         share = shares[o]
-        if not want[o] or (free_end > end and _phase_bound(spec, p, c, share, force, impulse,
-                                                           min(end, 0.5 * width), quasi,
-                                                           eta0, etadot0)
-                           < PRUNE_SHARE * _free_floor(spec, c, state_out, free_end - end)):
+        if not want[o]:
             continue
-        best = -1.0
-        tbest = 0.0
-        for j in range(steps + 1):
-            v = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, j * h))
-            if v > best:
-                best = v
-                tbest = j * h
-        lo = max(0.0, tbest - h)
-        hi = min(end, tbest + h)
-        x1 = hi - golden * (hi - lo)
-        x2 = lo + golden * (hi - lo)
-        f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x1))
-        f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x2))
-        for _ in range(GOLDEN_STEPS):
-            if f1 > f2:
-                hi = x2
-                x2, f2 = x1, f1
-                x1 = hi - golden * (hi - lo)
-                f1 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x1))
-            else:
-                lo = x1
-                x1, f1 = x2, f2
-                x2 = lo + golden * (hi - lo)
-                f2 = abs(_output(spec, p, eta0, etadot0, shape, width, force, c, share, x2))
-        for x, f in ((x1, f1), (x2, f2)):
-            if f > best:
-                best = f
-                tbest = x
-        maxima[o, 0] = best
-        maxima[o, 1] = tbest
+        floor = 0.0
+        if free_end > end:
+            floor = _free_floor(spec, c, state_out, free_end - end)
+            if _phase_bound(spec, p, c, share, force, impulse, min(end, 0.5 * width), quasi,
+                            eta0, etadot0) < PRUNE_SHARE * floor:
+                continue
+        maxima[o, 0], maxima[o, 1] = _phase_peak(spec, p, shape, width, force, eta0, etadot0,
+                                                 c, share, end, floor, search)
     return end
 
 
@@ -306,35 +406,36 @@ def pulse_series(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, ta
 
 @kernel
 def pulse_impact(pulse, spec, p, mass, restitution, relative, eta0, etadot0, coef, shares,
-                 horizon, want, free_end, after, maxima):
+                 horizon, want, free_end, search, after, maxima):
     """One soft-body strike of approach speed ``relative`` > 0 [m/s] from (eta0, eta0').
 
     ``pulse`` is a pulse parameter array (:mod:`bladestrike.kernels.layouts`); ``shares``,
-    ``want``, ``free_end``, ``after`` and ``maxima`` as for :func:`pulse_phase`, which writes the
-    last two. Returns (the end of the pulse [s], the change of the particle's velocity [m/s],
-    the impulse [N s]).
+    ``want``, ``free_end``, ``search``, ``after`` and ``maxima`` as for :func:`pulse_phase`,
+    which writes the last two. Returns (the end of the pulse [s], the change of the
+    particle's velocity [m/s], the impulse [N s]).
     """
     impulse = mass * (1.0 + restitution) * relative
     width = pulse_width(pulse[PULSE_DURATION], mass, pulse[PULSE_DENSITY], pulse[PULSE_ASPECT],
                         relative)
     end = pulse_phase(spec, p, int(pulse[PULSE_SHAPE]), width, impulse, eta0, etadot0, coef,
-                      shares, horizon, want, free_end, after, maxima)
+                      shares, horizon, want, free_end, search, after, maxima)
     return end, (1.0 + restitution) * relative, impulse
 
 
 @kernel
-def pulse_strikes(lo, hi, pulse, spec, coef, statics, horizon, want, strikes, p, inverse_mass,
-                  ydot, before, after, phase_max, out):
+def pulse_strikes(lo, hi, pulse, spec, coef, statics, rtol, horizon, want, strikes, p,
+                  inverse_mass, ydot, before, after, phase_max, out):
     """Impact stage of a strike batch with the pulse model.
 
     As :func:`bladestrike.kernels.restitution.restitution_strikes`, with the pulse parameters
     ``pulse``, the modal spectrum ``spec``, the output coefficients ``coef`` (2, n) and their
     static weights ``statics`` (2, n + 1) (:func:`bladestrike.kernels.batch.static_shares`),
-    the horizon [s] to which a pulse is followed, and ``phase_max`` (N, 2, 2) written with
-    the maxima during the pulse of the outputs in ``want`` that can beat the free phase's
-    (pruned: :func:`pulse_phase`).
+    the peak tolerance ``rtol``, the horizon [s] to which a pulse is followed, and
+    ``phase_max`` (N, 2, 2) written with the maxima during the pulse of the outputs in
+    ``want`` that can beat the free phase's (pruned: :func:`pulse_phase`).
     """
     shares = np.empty(2)
+    search = phase_search(spec.shape[1], rtol)
     for i in range(lo, hi):
         copy_state(before[i, 0], before[i, 1], after[i])
         clear_maxima(phase_max[i])
@@ -345,6 +446,6 @@ def pulse_strikes(lo, hi, pulse, spec, coef, statics, horizon, want, strikes, p,
             end, dv, impulse = pulse_impact(
                 pulse, spec, p[i], strikes[STRIKE_MASS, i], strikes[STRIKE_RESTITUTION, i],
                 relative, before[i, 0], before[i, 1], coef, shares, horizon, want, horizon,
-                after[i], phase_max[i])
+                search, after[i], phase_max[i])
         finish_impact(out, i, strikes[STRIKE_VELOCITY, i] + dv, impulse, end)
 

@@ -132,7 +132,7 @@ from .layouts import (
 )
 from .modes import modal_point
 from .peak import segment_peak, table_buffers, window_peak, workspace
-from .pulse import pulse_impact
+from .pulse import phase_search, pulse_impact
 from .restitution import restitution_impact, restitution_impulse
 from .roots import FOUND, GAVE_UP, envelope, first_root, stack_buffer
 
@@ -184,7 +184,7 @@ def _raise_peak(tally, w, peak, time):
 
 @kernel
 def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap, eta, etadot,
-                 coef, shares, horizon, after, maxima):
+                 coef, shares, horizon, search, after, maxima):
     """One impact of a particle on the beam in its current state, by the chosen model.
 
     Parameters
@@ -213,6 +213,8 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
         (:func:`bladestrike.kernels.batch.static_shares`), added while a force acts.
     horizon : float
         Longest impact phase followed [s].
+    search : tuple
+        The pulse's peak search (:func:`bladestrike.kernels.pulse.phase_search`).
     after : ndarray, shape (2, n)
         Written: modal state at the end of the impact phase.
     maxima : ndarray, shape (2, 2)
@@ -249,8 +251,8 @@ def impact_phase(impact, spec, p, inverse_mass, mass, restitution, ydot, overlap
         # kernels a second time.)
         both = np.ones(2, dtype=np.bool_)
         end, dv, impulse = pulse_impact(pulse, spec, p, mass, restitution, relative, eta,
-                                        etadot, coef, shares, horizon, both, 0.0, after,
-                                        maxima)
+                                        etadot, coef, shares, horizon, both, 0.0, search,
+                                        after, maxima)
         return end, dv, impulse, 0.0
     dv, impulse = restitution_impact(p, inverse_mass, mass, restitution, relative, after)
     return 0.0, dv, impulse, 0.0
@@ -408,7 +410,7 @@ def _arrive(model, follow, vectors, table, strikes, i, q, t, p, particles, modal
 
 @kernel
 def _impact(impact, spec, coef, shares, sticking, p, inverse_mass, mass, restitution, ydot,
-            relative, overlap, end, modal, phase_max):
+            relative, overlap, end, search, modal, phase_max):
     """One contact of a particle with the beam, by the impact model or by sticking.
 
     Parameters
@@ -429,6 +431,8 @@ def _impact(impact, spec, coef, shares, sticking, p, inverse_mass, mass, restitu
         Pre-compression of the contact spring [m] (:func:`impact_phase`).
     end : float
         Longest phase followed [s].
+    search : tuple
+        The pulse's peak search (:func:`bladestrike.kernels.pulse.phase_search`).
     modal : ndarray, shape (MODAL_ROWS, n)
         The modal state at the start (with ``sticking`` the plastic impact's jump of eta'
         is applied to it); the rows MODAL_AFTER are written with the state at the end.
@@ -458,13 +462,13 @@ def _impact(impact, spec, coef, shares, sticking, p, inverse_mass, mass, restitu
         return phase, ydot_end, impulse + mass * (ydot_end - ydot - dv), 0.0
     phase, dv, impulse, gap = impact_phase(impact, spec, p, inverse_mass, mass, restitution,
                                            ydot, overlap, eta, etadot, coef, shares, end,
-                                           after, phase_max)
+                                           search, after, phase_max)
     return phase, ydot + dv, impulse, gap
 
 
 @kernel
 def _meet(impact, follow, spec, coef, statics, strikes, i, q, t, duration, p, particles, flags,
-          modal, phase_max, tally):
+          modal, phase_max, search, tally):
     """Particle q (strike i) meets the beam at t [s]: a contact, or none.
 
     A point that does not approach (an arrival behind a receding point, or a graze)
@@ -507,7 +511,7 @@ def _meet(impact, follow, spec, coef, statics, strikes, i, q, t, duration, p, pa
     static_shares(statics, point, strikes[STRIKE_LOCATION, i], shares)
     phase, ydot, impulse, gap = _impact(impact, spec, coef, shares, sticking, point,
                                         particles[PARTICLE_INVERSE_MASS, q], mass, e, v,
-                                        relative, overlap, span, modal, phase_max)
+                                        relative, overlap, span, search, modal, phase_max)
     if sticking and phase >= span and t + phase >= limit:
         tally[OUT_TRUNCATED] = 1.0              # still carried when the particle is dropped
     particles[PARTICLE_VELOCITY, q] = ydot
@@ -612,7 +616,7 @@ def _realization(r, model, impact, follow, modes, strikes, starts, window, resul
     vectors, table, spec, coef, statics = modes
     duration, rtol, want, tables = window
     out, per_strike, times, final = results
-    p, particles, flags, modal, series, phase_max, stack, peak_work, own = work
+    p, particles, flags, modal, series, phase_max, stack, peak_work, own, search = work
     eta, etadot = modal[MODAL_STATE], modal[MODAL_STATE + 1]
     a, b, back = modal[MODAL_A], modal[MODAL_B], modal[MODAL_BACK:MODAL_BACK + 2]
     j0 = starts[r]
@@ -657,7 +661,8 @@ def _realization(r, model, impact, follow, modes, strikes, starts, window, resul
                     per_strike)
             nxt += 1
         met, phase, impulse, gap = _meet(impact, follow, spec, coef, statics, strikes, j0 + q, q, t,
-                                         duration, p, particles, flags, modal, phase_max, tally)
+                                         duration, p, particles, flags, modal, phase_max, search,
+                                         tally)
         if met == NO_APPROACH:
             idle_events += 1
             if idle_events > IDLE_EVENTS * (count + 1):
@@ -671,13 +676,14 @@ def _realization(r, model, impact, follow, modes, strikes, starts, window, resul
 
 
 @kernel
-def _range_buffers(spec, most, tables):
+def _range_buffers(spec, most, tables, rtol):
     """Work buffers of a range of realizations whose largest holds ``most`` strikes.
 
-    Returns (p, particles, flags, modal, series, phase_max, stack, peak_work, own): the
-    arrays of the module docstring (series with its rates), the work buffer of
+    Returns (p, particles, flags, modal, series, phase_max, stack, peak_work, own, search):
+    the arrays of the module docstring (series with its rates), the work buffer of
     :func:`bladestrike.kernels.roots.first_root`, a peak-search workspace for the window's
-    ``tables`` and the buffers of a segment's own tables (:mod:`bladestrike.kernels.peak`).
+    ``tables``, the buffers of a segment's own tables (:mod:`bladestrike.kernels.peak`) and
+    the pulse's search at the tolerance ``rtol`` (:func:`bladestrike.kernels.pulse.phase_search`).
     They are allocated once per range: allocation per realization would make the threads
     contend for the allocator.
     """
@@ -688,7 +694,8 @@ def _range_buffers(spec, most, tables):
         series[SERIES_RATES, k] = complex(-spec[1, k], spec[2, k])
     return (np.empty((size, n)), np.zeros((PARTICLE_ROWS, size)),
             np.zeros((FLAG_ROWS, size), dtype=np.bool_), np.zeros((MODAL_ROWS, n)), series,
-            np.zeros((2, 2)), stack_buffer(), workspace(n, tables), table_buffers(n))
+            np.zeros((2, 2)), stack_buffer(), workspace(n, tables), table_buffers(n),
+            phase_search(n, rtol))
 
 
 @kernel
@@ -746,6 +753,6 @@ def sequence_realizations(lo, hi, model, impact, follow, modes, strikes, starts,
     most = np.int64(0)      # not a literal 0: numba would compile _range_buffers for it too
     for r in range(lo, hi):
         most = max(most, starts[r + 1] - starts[r])
-    work = _range_buffers(modes[2], most, window[3][0])
+    work = _range_buffers(modes[2], most, window[3][0], window[1])
     for r in range(lo, hi):
         _realization(r, model, impact, follow, modes, strikes, starts, window, results, work)
