@@ -213,6 +213,7 @@ def test_the_pruning_bounds_hold(n, zeta, window):
     from bladestrike.kernels.batch import static_shares
     from bladestrike.kernels.layouts import PULSE_RECT
     from bladestrike.kernels.pulse import (
+        FLOOR_SAMPLES,
         _free_floor,
         _peak_force,
         _phase_bound,
@@ -245,7 +246,7 @@ def test_the_pruning_bounds_hold(n, zeta, window):
             bound = _phase_bound(spec, p, coef[o], shares[o], force, impulse,
                                  min(end, 0.5 * width), quasi, eta0, etadot0)
             assert np.abs(dense[o]).max() <= bound * (1 + 1e-12)
-            floor = _free_floor(spec, coef[o], state, window - end)
+            floor = _free_floor(spec, coef[o], state, window - end, np.empty(FLOOR_SAMPLES))
             assert floor <= peak * (1 + 1e-6) * (1 + 1e-12)
             floors.append(floor)
     # Not vacuous: the floors are values the free response takes, positive.

@@ -81,7 +81,7 @@ import numpy as np
 
 from .._jit import inline_kernel, kernel
 from .batch import approach_speed, clear_maxima, copy_state, finish_impact, static_shares
-from .free_response import free_mode
+from .free_response import free_mode, phasor
 from .layouts import (
     PULSE_ASPECT,
     PULSE_DENSITY,
@@ -93,7 +93,7 @@ from .layouts import (
     STRIKE_RESTITUTION,
     STRIKE_VELOCITY,
 )
-from .peak import _EPS, ROUNDOFF_FACTOR, buffered_peak, table_buffers
+from .peak import _EPS, ROUNDOFF_FACTOR, _rotate, buffered_peak, table_buffers
 
 #: Grid steps per period of the fastest of the modes and the pulse.
 SAMPLES_PER_PERIOD = 16
@@ -188,11 +188,12 @@ def _phase_bound(spec, p, c, share, force, impulse, reach, quasi, eta0, etadot0)
 
 
 @kernel
-def _free_floor(spec, c, state, span):
+def _free_floor(spec, c, state, span, samples):
     # At least max |c . eta| over the free response of length ``span`` [s] from ``state``
     # (module docstring): the larger of the one-mode floor (0 where no mode's half period
     # fits) and the largest of FLOOR_SAMPLES values the response takes over the first
-    # period of its slowest mode (or the span, if shorter).
+    # period of its slowest mode (or the span, if shorter), summed in ``samples``
+    # (FLOOR_SAMPLES,) mode by mode, each mode's phasor turned by one step at a time.
     n = spec.shape[1]
     total = 0.0
     for k in range(n):
@@ -204,11 +205,17 @@ def _free_floor(spec, c, state, span):
             a = abs(c[k]) * _envelope(spec, k, state[0, k], state[1, k])
             floor = max(floor, a * math.exp(-spec[1, k] * half) - (total - a))
     step = min(span, 2.0 * math.pi / spec[2, 0]) / FLOOR_SAMPLES
-    for j in range(1, FLOOR_SAMPLES + 1):
-        y = 0.0
-        for k in range(n):
-            y += c[k] * free_mode(spec, k, state[0, k], state[1, k], j * step)[0]
-        floor = max(floor, abs(y))
+    for j in range(FLOOR_SAMPLES):
+        samples[j] = 0.0
+    for k in range(n):
+        er, ei = phasor(spec, k, step)
+        a = c[k] * state[0, k]
+        b = c[k] * (state[1, k] + spec[1, k] * state[0, k]) / spec[2, k]
+        for j in range(FLOOR_SAMPLES):
+            a, b = _rotate(a, b, er, ei)          # mode k at (j + 1) steps
+            samples[j] += a
+    for j in range(FLOOR_SAMPLES):
+        floor = max(floor, abs(samples[j]))
     return floor
 
 
@@ -216,9 +223,11 @@ def _free_floor(spec, c, state, span):
 def phase_search(n, rtol):
     """What :func:`pulse_phase` searches a pulse with, for n modes at the peak tolerance
     ``rtol``: (rtol, tables and workspace for n + 1 modes (:func:`bladestrike.kernels.peak.
-    table_buffers`), the spectrum (3, n + 1) and amplitudes (2, n + 1) of the phase's sum),
-    allocated once and reused from strike to strike."""
-    return rtol, table_buffers(n + 1), np.empty((3, n + 1)), np.empty((2, n + 1))
+    table_buffers`), the spectrum (3, n + 1) and amplitudes (2, n + 1) of the phase's sum,
+    the free floor's samples (FLOOR_SAMPLES,)), allocated once and reused from strike to
+    strike."""
+    return (rtol, table_buffers(n + 1), np.empty((3, n + 1)), np.empty((2, n + 1)),
+            np.empty(FLOOR_SAMPLES))
 
 
 @kernel
@@ -307,7 +316,7 @@ def _phase_peak(spec, p, shape, width, force, eta0, etadot0, c, share, end, floo
     # certified search of the decomposed sum at rtol / 2, kept where its rounding
     # allowance is within rtol / 2 of the larger of the maximum and ``floor`` (a value the
     # output takes later in the window); the sampled search otherwise.
-    rtol, own, xspec, amp = search
+    rtol, own, xspec, amp, _ = search
     _decompose(spec, p, shape, width, force, eta0, etadot0, c, share, xspec, amp)
     total = 0.0
     for j in range(amp.shape[1]):
@@ -384,7 +393,7 @@ def pulse_phase(spec, p, shape, width, impulse, eta0, etadot0, coef, shares, hor
             continue
         floor = 0.0
         if free_end > end:
-            floor = _free_floor(spec, c, state_out, free_end - end)
+            floor = _free_floor(spec, c, state_out, free_end - end, search[4])
             if _phase_bound(spec, p, c, share, force, impulse, min(end, 0.5 * width), quasi,
                             eta0, etadot0) < PRUNE_SHARE * floor:
                 continue
