@@ -14,6 +14,7 @@ import pytest
 import bladestrike
 import bladestrike.kernels
 from bladestrike.outputs import COLUMNS, PROBABILITY_COLUMNS, STRIKE_COLUMNS, markdown_table
+from limits import COMPILE_TIMEOUT
 
 PACKAGE = Path(bladestrike.__file__).parent
 ROOT = Path(__file__).resolve().parents[1]
@@ -214,7 +215,8 @@ def _compiled(call):
     import sys
 
     done = subprocess.run([sys.executable, "-c", _COMPILED.format(call=call)],
-                          capture_output=True, text=True, check=True)
+                          capture_output=True, text=True, check=True,
+                          timeout=COMPILE_TIMEOUT)
     return json.loads(done.stdout)
 
 
@@ -253,3 +255,30 @@ def test_a_contact_or_pulse_strike_compiles_neither_the_other_nor_the_sequence(m
     used = _compiled(f"strike(sol, 4.0, 0.1, 0.5, impact={model!r})")
     assert model in used and other not in used and "sequence" not in used
     assert "restitution" not in used
+
+
+def test_every_kernel_cache_is_stamped_with_the_digest_of_all_kernel_sources(tmp_path):
+    # numba keeps a cache entry while its own file is unchanged, though the entry holds
+    # the code of callees in other files (bladestrike._jit): every kernel's stamp is the
+    # digest of all the kernels' sources, which an edit of any one of them changes.
+    import shutil
+
+    from bladestrike import _jit
+    from bladestrike.kernels.peak import peak_abs
+
+    package = Path(_jit.__file__).parent
+    copy = tmp_path / "bladestrike"
+    shutil.copytree(package / "kernels", copy / "kernels",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(package / "_jit.py", copy / "_jit.py")
+    assert _jit.source_digest(copy) == _jit.SOURCE_DIGEST
+    callee = copy / "kernels" / "free_response.py"
+    callee.write_text(callee.read_text() + "\n# an edit of a callee only\n")
+    assert _jit.source_digest(copy) != _jit.SOURCE_DIGEST
+    assert peak_abs._cache._impl._locator.get_source_stamp() == _jit.SOURCE_DIGEST
+
+    def elsewhere(x):      # a function outside the package keeps numba's own stamp
+        return x
+
+    other = numba.njit(cache=True)(elsewhere)
+    assert not getattr(type(other._cache._impl._locator), "bladestrike", False)
