@@ -10,10 +10,18 @@ eps is the double-precision machine epsilon 2^-52 (the unit roundoff is eps / 2)
 
 import numpy as np
 
-from bladestrike.kernels.peak import ROUNDOFF_FACTOR
 from bladestrike.model.rotating import _REFINE_MIN
 
 EPS = np.finfo(float).eps
+#: The constants of the package's certificates that the tolerances here are derived from,
+#: pinned: tests/test_kernel.py::test_the_certificates_constants_are_those_the_tests_pin
+#: fails when the package changes one, so that loosening it there cannot loosen the tests.
+#: kernels/peak.py ROUNDOFF_FACTOR: the peak search's rounding allowance, in n eps sum_k R_k.
+ROUNDOFF_FACTOR = 1024.0
+#: kernels/roots.py GAP_ROUNDOFF: the root finder's rounding allowance, in n eps of the scale.
+GAP_ROUNDOFF = 64.0
+#: validation.py DEFAULT_PEAK_RTOL: the default peak tolerance, the one most tests check.
+PEAK_RTOL = 1e-6
 
 
 def refined_block(n, i):
@@ -78,8 +86,6 @@ def root_tolerance(amps, rates, y0, v, s, horizon):
     and returns its right end: within 2 tol0 / |g'(s)| of the zero. The reference (brentq
     on numpy values) is within a few eps of that scale over |g'|.
     """
-    from bladestrike.kernels.roots import GAP_ROUNDOFF
-
     amps, rates = np.asarray(amps), np.asarray(rates)
     scale = (abs(y0) + abs(v) * horizon
              + float(np.sum(np.abs(amps) * np.maximum(1.0, np.exp(rates.real * horizon)))))

@@ -18,6 +18,10 @@ from bladestrike.commands.cli import main
 from bounds import harmonic_rounding
 from reference import dense_max_abs
 
+#: The quick bench compiles and runs every table's kernels in its fixture (152 s from an
+#: empty numba cache on 2 cores, 2026-12-24): longer than the suite's default limit.
+pytestmark = pytest.mark.timeout(1800)
+
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):

@@ -30,6 +30,7 @@ from bladestrike.outputs import COLUMNS
 from bladestrike.scene.parsing import load_scene, parse_scene
 from bladestrike.scene.sampling import draw
 from bounds import EPS
+from limits import SUBPROCESS_TIMEOUT
 from reference import cantilever_root_mp
 
 INPUTS = ["strike_id", "time", "location", "mass", "restitution", "omega"]
@@ -447,21 +448,31 @@ def test_resume_of_a_complete_campaign_computes_nothing(tmp_path, reference):
 def _run_on_pty(argv):
     # Run a command with stdout/stderr on a pseudo-terminal; return everything it printed.
     import pty
+    import select
 
     master, slave = pty.openpty()
     proc = subprocess.Popen(argv, stdout=slave, stderr=slave, stdin=subprocess.DEVNULL)
     os.close(slave)
     chunks = []
-    while True:
-        try:
-            data = os.read(master, 4096)
-        except OSError:  # EIO once the child has closed the terminal
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(master)
-    assert proc.wait(timeout=120) == 0
+    deadline = time.monotonic() + SUBPROCESS_TIMEOUT
+    try:
+        while True:
+            # A read only once the terminal has output: a child that hangs fails the test
+            # at the deadline instead of blocking the read for ever.
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([master], [], [], left)[0]:
+                proc.kill()
+                raise AssertionError(f"{argv} printed nothing for {SUBPROCESS_TIMEOUT} s")
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # EIO once the child has closed the terminal
+                break
+            if not data:
+                break
+            chunks.append(data)
+    finally:
+        os.close(master)
+    assert proc.wait(timeout=SUBPROCESS_TIMEOUT) == 0
     return b"".join(chunks).decode()
 
 

@@ -9,8 +9,8 @@ import pytest
 
 from bladestrike import PAPER_BEAM
 from bladestrike.commands.cli import main
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, eigenvalue_error_bound, free_response_bound, harmonic_rounding
+from bounds import PEAK_RTOL as RTOL
 from reference import (
     contact_strike,
     dense_max_abs,

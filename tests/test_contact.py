@@ -17,8 +17,8 @@ from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.kernels.contact import contact_damping_ratio, kelvin_voigt_restitution
 from bladestrike.model.impact import ImpactModel
 from bladestrike.model.modes import mode_shapes
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS
+from bounds import PEAK_RTOL as RTOL
 from reference import (
     contact_strike,
     modal_matrices,

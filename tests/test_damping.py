@@ -13,8 +13,8 @@ from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.kernels.free_response import spectrum
 from bladestrike.kernels.peak import peak_abs
 from bladestrike.model.modes import mode_shapes
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, harmonic_rounding, peak_noise
+from bounds import PEAK_RTOL as RTOL
 from reference import (
     dense_max_abs,
     modal_matrices,

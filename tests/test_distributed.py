@@ -13,6 +13,7 @@ import pytest
 from bladestrike.campaign import read_campaign, run_campaign
 from bladestrike.commands.cli import main
 from bladestrike.scene.parsing import parse_scene
+from limits import WAIT_TIMEOUT
 
 distributed = pytest.importorskip("dask.distributed")
 
@@ -84,8 +85,12 @@ def test_killed_worker_still_gives_every_row_once(tmp_path, cluster):
         # that writes chunk 2 is held 10 s after it (the test hook of campaign.parquet), so
         # the campaign cannot complete within 10 s of that chunk, however fast the machine:
         # the kill, 10 ms after the third chunk, lands part-way.
+        deadline = time.monotonic() + WAIT_TIMEOUT
         while len([n for n in os.listdir(out) if n.startswith("part-")]) < 3 \
                 if out.exists() else True:
+            if time.monotonic() > deadline:      # the campaign died or hangs: give up
+                killed["timed_out"] = True
+                return
             time.sleep(0.01)
         killed["chunks_then"] = len(_chunks(out))
         killed["complete_then"] = (out / "_SUCCESS").exists()
@@ -97,9 +102,10 @@ def test_killed_worker_still_gives_every_row_once(tmp_path, cluster):
     try:
         run_campaign(scene, out, chunk_size=2000, scheduler=cluster.scheduler_address)
     finally:
-        t.join()
+        t.join(timeout=WAIT_TIMEOUT)
         client.run(os.environ.pop, PAUSE, None)     # the cluster serves the next tests
         client.close()
+    assert not t.is_alive() and "timed_out" not in killed
     assert not killed["complete_then"] and killed["chunks_then"] < 10   # part-way
     assert _same_files(ref, out)
     df = read_campaign(out)

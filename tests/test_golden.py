@@ -48,10 +48,11 @@ import pytest
 from bladestrike import strike_many
 from bladestrike.campaign import read_campaign, read_strikes, run_campaign
 from bladestrike.campaign.rows import _solution
-from bladestrike.kernels.peak import ROUNDOFF_FACTOR
 from bladestrike.scene.parsing import load_scene
 from bladestrike.strikes.free_response import output_coefficients, solution_spectrum
-from bladestrike.validation import DEFAULT_MODES, DEFAULT_PEAK_RTOL
+from bladestrike.validation import DEFAULT_MODES
+from bounds import PEAK_RTOL, ROUNDOFF_FACTOR
+from limits import SUBPROCESS_TIMEOUT
 
 GOLDEN = Path(__file__).parent / "data" / "golden"
 SCENES = ("restitution", "contact", "pulse", "flock")
@@ -157,7 +158,7 @@ def test_the_noise_ratio_holds_for_the_golden_strikes(name):
                          ids=lambda c: " ".join(c["args"][:1] + c["args"][-3:-1]))
 def test_command_line_json_is_that_written_before(case):
     done = subprocess.run([sys.executable, "-m", "bladestrike", *case["args"]],
-                          capture_output=True, text=True, check=True)
+                          capture_output=True, text=True, check=True, timeout=SUBPROCESS_TIMEOUT)
     got = json.loads(done.stdout)
     expected = case["json"]
     searched = set(PEAKS) | set(PEAKS.values())
@@ -166,4 +167,4 @@ def test_command_line_json_is_that_written_before(case):
     if "max_tip_deflection" in expected:
         args = case["args"]
         modes = int(args[args.index("--modes") + 1]) if "--modes" in args else DEFAULT_MODES
-        assert_peaks_certified(got, expected, DEFAULT_PEAK_RTOL, modes)
+        assert_peaks_certified(got, expected, PEAK_RTOL, modes)

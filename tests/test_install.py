@@ -20,6 +20,9 @@ import venv
 from pathlib import Path
 
 import pandas as pd
+import pytest
+
+from limits import COMPILE_TIMEOUT, SUBPROCESS_TIMEOUT
 
 ROOT = Path(__file__).resolve().parents[1]
 IGNORED = (".git", ".venv", "venv", ".ci-venv", "build", "dist", "*.egg-info", "__pycache__",
@@ -27,7 +30,9 @@ IGNORED = (".git", ".venv", "venv", ".ci-venv", "build", "dist", "*.egg-info", "
 
 
 def _run(cmd, **kw):
-    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
+    # A build or a first run compiles: COMPILE_TIMEOUT, so that a hang fails the test.
+    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True,
+                          timeout=COMPILE_TIMEOUT, **kw)
     assert proc.returncode == 0, (
         f"{' '.join(map(str, cmd))} exited {proc.returncode}\n--- stdout\n{proc.stdout}\n"
         f"--- stderr\n{proc.stderr}")
@@ -41,7 +46,7 @@ def _source_copy(dest):
     try:
         names = subprocess.run(["git", "ls-files", "-z", "--cached", "--others",
                                 "--exclude-standard"], cwd=ROOT, capture_output=True,
-                               check=True).stdout.decode().split("\0")
+                               check=True, timeout=SUBPROCESS_TIMEOUT).stdout.decode().split("\0")
     except (OSError, subprocess.CalledProcessError):  # not a git checkout
         shutil.copytree(ROOT, dest, symlinks=True, ignore=shutil.ignore_patterns(*IGNORED))
         return
@@ -88,6 +93,9 @@ def _dependency_dirs():
     return out
 
 
+# A build, an install and two commands that compile every kernel they run from an empty
+# cache (102 s on 2 cores, 2026-12-24): longer than the suite's default limit.
+@pytest.mark.timeout(3 * COMPILE_TIMEOUT)
 def test_wheel_runs_paper_and_a_shipped_scene(tmp_path):
     wheel = _build_wheel(tmp_path)
 

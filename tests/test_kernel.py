@@ -9,8 +9,8 @@ from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.kernels.free_response import spectrum
 from bladestrike.kernels.peak import peak_abs
 from bladestrike.model.modes import mode_shapes
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, harmonic_rounding, peak_noise
+from bounds import PEAK_RTOL as RTOL
 from reference import (
     dense_max_abs,
     harmonic_max_abs,
@@ -392,3 +392,16 @@ def test_the_low_mode_screen_samples_a_fraction_of_the_fine_grid():
             cost[row] += peak_abs(a[row], b[row], spec, 5.0, RTOL)[2] / locations.size
     fine = int(peak_tables(spec, 5.0)[0][1, 1]) + 1
     assert cost[0] < 0.6 * fine < cost[1]
+
+
+def test_the_certificates_constants_are_those_the_tests_pin():
+    # tests/bounds.py derives the suite's tolerances from these; a change in the package
+    # must be made here too, on purpose (tightening one is safe, loosening one is not).
+    import bounds
+    from bladestrike.kernels.peak import ROUNDOFF_FACTOR
+    from bladestrike.kernels.roots import GAP_ROUNDOFF
+    from bladestrike.validation import DEFAULT_PEAK_RTOL
+
+    assert ROUNDOFF_FACTOR == bounds.ROUNDOFF_FACTOR
+    assert GAP_ROUNDOFF == bounds.GAP_ROUNDOFF
+    assert DEFAULT_PEAK_RTOL == bounds.PEAK_RTOL

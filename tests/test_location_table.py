@@ -19,8 +19,8 @@ from bladestrike.kernels.peak import peak_tables, workspace
 from bladestrike.strikes import location_table
 from bladestrike.strikes.free_response import output_coefficients, solution_spectrum
 from bladestrike.strikes.threads import on_threads
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, peak_noise
+from bounds import PEAK_RTOL as RTOL
 
 #: Strikes of a test batch: the fewest that use the table.
 COUNT = location_table.MIN_STRIKES

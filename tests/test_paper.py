@@ -16,8 +16,8 @@ import pytest
 from bladestrike import PAPER_BEAM
 from bladestrike.commands.cli import main
 from bladestrike.commands.paper import SCENES_DIR, load_figure_scene
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS, eigen_pair_errors, free_response_bound
+from bounds import PEAK_RTOL as RTOL
 from reference import modal_matrices, mode_row, restitution_free_response, textbook_modes
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -14,8 +14,8 @@ import pytest
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, sequence_many, strike, strike_many
 from bladestrike.kernels.pulse import projectile_length
 from bladestrike.model.impact import ImpactModel
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS
+from bounds import PEAK_RTOL as RTOL
 from reference import modal_matrices, mode_row, pulse_strike
 
 #: DOP853's relative tolerance in reference.pulse_strike.

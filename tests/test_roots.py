@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from bladestrike.kernels.roots import FOUND, GAP_ROUNDOFF, GAVE_UP, NONE, first_root, stack_buffer
-from bounds import EPS, root_tolerance
+from bladestrike.kernels.roots import FOUND, GAVE_UP, NONE, first_root, stack_buffer
+from bounds import EPS, GAP_ROUNDOFF, root_tolerance
 from reference import exp_sum_gap as _g
 from reference import first_sign_change as _reference
 

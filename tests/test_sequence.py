@@ -15,9 +15,10 @@ import pytest
 from bladestrike import PAPER_BEAM, Beam, rotating_solution, strike, strike_many
 from bladestrike.model.impact import ImpactModel, Recontact
 from bladestrike.strikes.sequence import sequence_many
-from bladestrike.validation import DEFAULT_PEAK_RTOL as RTOL
 from bounds import EPS
+from bounds import PEAK_RTOL as RTOL
 from ivp_sequence import simulate
+from limits import SUBPROCESS_TIMEOUT
 
 #: Agreement asked of a sequence with the reference (impulses, velocities, energy; maxima
 #: add the certified RTOL). Not derived from a bound: the reference's pieces are each good
@@ -244,16 +245,19 @@ def test_sequence_input_errors_name_the_parameter(paper_solution, bad, match):
 def test_cli_strike_recontact_json():
     out = subprocess.run([sys.executable, "-m", "bladestrike", "strike", "--omega", "5",
                           "--location", "5", "--mass", "0.5", "--restitution", "0.5",
-                          "--recontact", "--json"], capture_output=True, text=True, check=True)
+                          "--recontact", "--json"], capture_output=True, text=True, check=True,
+                         timeout=SUBPROCESS_TIMEOUT)
     values = json.loads(out.stdout)
     assert values["contacts"] == len(values["contact_times"]) >= 2
     assert values["contact_times"][0] == 1.0          # absolute: t_I = 1 s
     assert all(b > a for a, b in zip(values["contact_times"], values["contact_times"][1:]))
     bad = subprocess.run([sys.executable, "-m", "bladestrike", "strike", "--omega", "5",
                           "--location", "5", "--mass", "0.5", "--restitution", "0.5",
-                          "--recontact", "--impact", "pulse"], capture_output=True, text=True)
+                          "--recontact", "--impact", "pulse"], capture_output=True, text=True,
+                         timeout=SUBPROCESS_TIMEOUT)
     assert bad.returncode == 2 and "recontact" in bad.stderr
     bad = subprocess.run([sys.executable, "-m", "bladestrike", "strike", "--omega", "5",
                           "--location", "5", "--mass", "0.5", "--restitution", "0.5",
-                          "--max-contacts", "3"], capture_output=True, text=True)
+                          "--max-contacts", "3"], capture_output=True, text=True,
+                         timeout=SUBPROCESS_TIMEOUT)
     assert bad.returncode == 2 and "--recontact" in bad.stderr
