@@ -15,7 +15,7 @@ import pytest
 
 from bladestrike.commands.bench import reference_peaks
 from bladestrike.commands.cli import main
-from bounds import harmonic_rounding
+from bounds import EPS, ROUNDOFF_FACTOR, harmonic_rounding
 from reference import dense_max_abs
 
 #: The quick bench compiles and runs every table's kernels in its fixture (152 s from an
@@ -60,15 +60,23 @@ def test_reference_peaks_against_bounded_optimiser(seed):
         assert abs(f(tau[i])[0]) == pytest.approx(peak[i], abs=slack)
 
 
+def _certified_slack(result, rtol, output):
+    # The certificate, max / (1 + rtol) - noise <= M <= max (kernels/peak.py), relative to
+    # the maximum: rtol / (1 + rtol), the search's noise ROUNDOFF_FACTOR n eps sum_k R_k,
+    # and the rounding of the search's and the reference's evaluations, eps (Omega_max T +
+    # 2 + 2 n) sum_k R_k each (bounds.harmonic_rounding); sum_k R_k / M is at most the
+    # bench's amplitude_ratio of the output (the largest over its strikes).
+    n, ratio = result["modes_of_scene"], result["amplitude_ratio"][output]
+    rounding = result["fastest"] * result["window"] + 2 + 2 * n
+    return rtol / (1 + rtol) + (ROUNDOFF_FACTOR * n + 2 * rounding) * EPS * ratio
+
+
 def test_kernel_maxima_within_their_certified_tolerance(quick):
     result, _ = quick
     for row in result["tolerance"]:
-        # The certified bound: max / (1 + rtol) - round-off <= result <= max; round-off:
-        # the phases' rounding (eps Omega_max T ~ 5e-13 for the 5 s window) and the search's
-        # noise (256 n eps of sum R ~ 4e-13 at 7 modes), relative: 1e-12.
-        slack = row["peak_rtol"] / (1 + row["peak_rtol"]) + 1e-12
-        assert row["err_max_tip_deflection"] <= slack
-        assert row["err_max_root_moment"] <= slack
+        rtol = row["peak_rtol"]
+        assert row["err_max_tip_deflection"] <= _certified_slack(result, rtol, "tip")
+        assert row["err_max_root_moment"] <= _certified_slack(result, rtol, "root")
     # The time of an isolated interior maximum is Newton's root of y' = 0, to round-off
     # (kernels/peak.py); 1e-6 s allows the rounding of times up to ~1e10 s and is far below
     # the distance between two peaks (a period of mode 7: 13 ms), which a wrong peak would
@@ -85,7 +93,7 @@ def test_sampled_baselines_are_coarser_than_the_kernel(quick):
     # (round-off allowed, as above), which is below 1e-2 of the best sampled baseline's
     # error (48 samples per period, parabola-refined: 7.3e-6 measured, an O(h^4) error).
     best = min(result["tolerance"], key=lambda r: r["peak_rtol"])
-    assert best["err_max_tip_deflection"] <= best["peak_rtol"] / (1 + best["peak_rtol"]) + 1e-12
+    assert best["err_max_tip_deflection"] <= _certified_slack(result, best["peak_rtol"], "tip")
     assert best["peak_rtol"] < 1e-2 * min(errs)
 
 

@@ -383,7 +383,7 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
                "cold_seconds": None if quick else first_strike_seconds(cold=True)}
     setup.kernel(DEFAULT_PEAK_RTOL, m=10)
     say("reference maxima (numpy, oversampled + Newton)")
-    modal, refs = _references(setup)
+    modal, refs, ratios = _references(setup)
     say("peak-search tolerance")
     tolerance = _tolerance_table(setup, refs, QUICK_TOLERANCES if quick else TOLERANCES)
     say("numpy baseline")
@@ -400,6 +400,7 @@ def run_bench(scene, quick=False, strikes=None, progress=None):
                            size["repeats"])
     return {"machine": machine(), "scene": scene.text, "modes_of_scene": scene.model.modes,
             "omega": omega, "window": scene.window, "sizes": size, "startup": startup,
+            "fastest": float(setup.solution.frequencies.max()), "amplitude_ratio": ratios,
             "tolerance": tolerance, "numpy": numpy_rows, "modes": modes,
             "converging": converging, "solve_ivp": ivp, "speed_profile": speed,
             "notes": NOTES}
@@ -503,11 +504,17 @@ def _references(setup):
     sol = setup.solution
     modal = setup.kernel(DEFAULT_PEAK_RTOL, m=setup.size["reference"])["modal"]
     w = sol.frequencies
+    outputs = (("tip", sol.tip_coefficients), ("root", sol.root_moment_coefficients))
     refs = {name: reference_peaks(modal[:, 0] * coef, modal[:, 1] * coef / w, w,
                                   setup.scene.window)
-            for name, coef in (("tip", sol.tip_coefficients),
-                               ("root", sol.root_moment_coefficients))}
-    return modal, refs
+            for name, coef in outputs}
+    # The largest sum_k R_k / M over the strikes, per output: the peak search's rounding
+    # allowance, ROUNDOFF_FACTOR n eps sum_k R_k, relative to a maximum is this times
+    # ROUNDOFF_FACTOR n eps (tests/test_bench.py derives its slack from it).
+    ratios = {name: float(np.max(np.hypot(modal[:, 0] * coef, modal[:, 1] * coef / w).sum(1)
+                                 / refs[name][0]))
+              for name, coef in outputs}
+    return modal, refs, ratios
 
 
 def _tolerance_table(setup, refs, tolerances):
