@@ -236,11 +236,12 @@ def _strike_batch(solution, impact, spec, strikes, state, rtol, window, want, ou
              np.ascontiguousarray(solution.quad.M), mode_table(n), strikes,
              np.ascontiguousarray(state), p, inverse_mass, ydot, before, rows)
     impact_stage = _IMPACT_STAGES[impact.kind]
-    # The contact and pulse phases take the static shares; the pulse's search, the tolerance.
-    statics = () if impact.kind == "restitution" else (output_statics(solution),)
+    # What an impact stage takes beyond the common arguments: the contact and pulse phases
+    # the static shares, the pulse's search also the tolerance.
+    phase_args = () if impact.kind == "restitution" else (output_statics(solution),)
     if impact.kind == "pulse":
-        statics += (rtol,)
-    impact_args = (impact.stage_array(), spec, coef, *statics, window, want, strikes, p,
+        phase_args += (rtol,)
+    impact_args = (impact.stage_array(), spec, coef, *phase_args, window, want, strikes, p,
                    inverse_mass, ydot, before, after, phase_max, rows)
     finish = (spec, coef, window, rtol, want, after, phase_max, rows, modal, tables, loc_table)
 
